@@ -66,8 +66,10 @@ def navigate(
         table.add_row(str(k), str(s_.anchor), str(s_.source or "(free)"), str(s_.target),
                       f"{m.trajectory.duration:.1f}")
     console.print(table)
-    console.print(f"motion {result.motion_time_s:.1f} s + {result.path.inching} x "
-                  f"({result.engage_s:.0f} + {result.disengage_s:.0f}) s gripper = {result.total_time_s:.1f} s; "
+    docked = sum(1 for m in result.motions if m.step.source is not None)
+    console.print(f"motion {result.motion_time_s:.1f} s + {result.path.inching} x {result.engage_s:.0f} s engage + "
+                  f"{docked} x {result.disengage_s:.0f} s disengage (the first foot starts free) "
+                  f"= {result.total_time_s:.1f} s; "
                   f"peak torque {max(report['peak_torque_kgcm']):.2f} kg-cm (servo {motor.rated_torque_kgcm:.0f})")
 
 

@@ -100,12 +100,15 @@ class FaceStar:
         self.checker.update(graph)
 
     def path(self, start: Face, goal: Face, *, start_foot: Foot = Foot.ONE, carrying_foot: Foot | None = None,
-             occupied: Iterable[Face] = (), max_expansions: int = 20_000, weight: float = 1.0) -> FacePath:
-        """The cheapest checked path moving a foot from ``start`` (the other foot free) to ``goal``.
+             occupied: Iterable[Face] = (), max_expansions: int = 20_000, weight: float = 1.0,
+             start_source: Face | None = None, goal_foot: Foot | None = None) -> FacePath:
+        """The cheapest checked path moving a foot from ``start`` to ``goal``.
 
-        ``start_foot`` is the foot docked on ``start``; ``carrying_foot``, if
-        any, holds a block throughout; faces in ``occupied`` (other robots)
-        are never stepped on. ``weight`` > 1 inflates the heuristic (weighted A*): far fewer
+        ``start_foot`` is the foot docked on ``start``; the other foot is free, or docked on
+        ``start_source`` (then the first step lifts it from there). ``carrying_foot``, if
+        any, holds a block throughout; a carrying walk always ends with the *other* foot docked
+        on ``goal`` (the block foot free to place), and ``goal_foot`` asks for that foot in any
+        walk. Faces in ``occupied`` (other robots) are never stepped on. ``weight`` > 1 inflates the heuristic (weighted A*): far fewer
         expansions on long climbs, a cost at most ``weight`` times the optimum. Raises
         `NoPathError` with the reason.
         """
@@ -119,13 +122,17 @@ class FaceStar:
             raise NoPathError(f"goal {goal} is occupied by another robot")
         t0 = time.perf_counter()
         checks0, hits0 = self.checker.checks, self.checker.cache_hits
+        if carrying_foot is not None:
+            if goal_foot is carrying_foot:
+                raise InvalidInputError("a carrying walk ends with the empty foot on the goal, not the block foot")
+            goal_foot = carrying_foot.other
         prechecked = start == goal
         scale = (1.0 if self.cost == "inching" else self._longest_step(start_foot, carrying_foot)) / weight
         counter = itertools.count()
         # heap entries: (f, -g, tie, g, state, parent key, step to check); state = (source, anchor, base_foot).
         # Among equal f the deepest state goes first: many footstep orders tie, and this finishes one.
-        heap: list = [(face_distance(start, goal) / scale, 0.0, next(counter), 0.0, (None, start, start_foot),
-                       None, None)]
+        heap: list = [(face_distance(start, goal) / scale, 0.0, next(counter), 0.0,
+                       (start_source, start, start_foot), None, None)]
         closed: dict = {}
         expansions = 0
         rejected: dict[str, int] = {}
@@ -142,7 +149,7 @@ class FaceStar:
                 step = plan
             closed[state] = (parent, step)
             source, anchor, foot = state
-            if anchor == goal:
+            if anchor == goal and (goal_foot is None or foot is goal_foot):
                 return self._result(start, goal, closed, state, cost, expansions, checks0, hits0, t0)
             expansions += 1
             if expansions > max_expansions:

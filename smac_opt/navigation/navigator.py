@@ -81,8 +81,13 @@ class Navigation:
 
     @property
     def total_time_s(self) -> float:
-        """Motion time plus one engage and one disengage per step."""
-        return self.motion_time_s + self.path.inching * (self.engage_s + self.disengage_s)
+        """Motion time plus one engage per step and one disengage per step whose foot was docked
+        (a foot that starts free, as after a pick or a place, has nothing to disengage)."""
+        return self.motion_time_s + sum(self.step_overhead_s(s) for s in self.path.steps)
+
+    def step_overhead_s(self, step: StepPlan) -> float:
+        """Gripper time of one step (s): the engage, and the disengage if its foot was docked."""
+        return self.engage_s + (self.disengage_s if step.source is not None else 0.0)
 
     @property
     def peak_torque(self) -> tuple[float, ...]:
@@ -120,14 +125,17 @@ class Navigator:
         self.facestar.update(graph)
 
     def navigate(self, start: Face, goal: Face, *, start_foot: Foot = Foot.ONE, carrying_foot: Foot | None = None,
-                 occupied: Iterable[Face] = (), motions: bool = True, weight: float = 1.0) -> Navigation:
-        """Footsteps from ``start`` (that foot docked, the other free) to ``goal``, with timed motions
-        (``weight``: see `FaceStar.path`)."""
+                 occupied: Iterable[Face] = (), motions: bool = True, weight: float = 1.0,
+                 start_source: Face | None = None, goal_foot: Foot | None = None,
+                 max_expansions: int = 20_000) -> Navigation:
+        """Footsteps from ``start`` (that foot docked, the other free or on ``start_source``) to
+        ``goal``, with timed motions (``weight``, ``goal_foot``: see `FaceStar.path`)."""
         t0 = time.perf_counter()
         calls0, hits0 = self.ompl_calls, self.motion_cache_hits
         for replan in range(self.max_replans + 1):
             path = self.facestar.path(start, goal, start_foot=start_foot, carrying_foot=carrying_foot,
-                                      occupied=occupied, weight=weight)
+                                      occupied=occupied, weight=weight, start_source=start_source,
+                                      goal_foot=goal_foot, max_expansions=max_expansions)
             if not motions:
                 return Navigation(path, (), self.engage_s, self.disengage_s, 0, 0, time.perf_counter() - t0, replan)
             out, q_from = [], None

@@ -188,3 +188,26 @@ def test_weighted_search_is_bounded_suboptimal():
     revalidate(s, fast)
     with pytest.raises(InvalidInputError, match="weight must be >= 1"):
         fs.path(FLOOR(-1, -1), FLOOR(10, 10), weight=0.5)
+
+
+def test_a_carrying_walk_ends_with_the_empty_foot_on_the_goal():
+    # the flip gait moves the block foot first, so a one-step carrying walk would end with the
+    # *block* docked on the goal; the walk must take an even number of steps instead
+    s = Structure.from_cells([(0, 0, 0)])
+    fs = FaceStar(FaceGraph(s, FloorExtent(-3, -3, 3, 3)))
+    free = fs.path(FLOOR(-2, 0), Face((0, 0, 0), D.PZ))
+    carrying = fs.path(FLOOR(-2, 0), Face((0, 0, 0), D.PZ), carrying_foot=Foot.TWO)
+    assert free.inching == 1
+    assert carrying.inching % 2 == 0 and carrying.steps[-1].moving_foot is Foot.ONE
+    assert all(st_.carrying is (Carry.TIP if st_.base_foot is Foot.ONE else Carry.BASE) for st_ in carrying.steps)
+    revalidate(s, carrying)
+    # a free walk may ask for a foot too; the block foot can never be asked to end a carrying walk
+    assert fs.path(FLOOR(-2, 0), Face((0, 0, 0), D.PZ), goal_foot=Foot.ONE).inching % 2 == 0
+    with pytest.raises(InvalidInputError, match="empty foot"):
+        fs.path(FLOOR(-2, 0), FLOOR(0, 1), carrying_foot=Foot.TWO, goal_foot=Foot.TWO)
+
+
+def test_a_walk_can_start_with_both_feet_docked():
+    fs = FaceStar(FaceGraph(None, FloorExtent(-3, -3, 3, 3)))
+    p = fs.path(FLOOR(0, 0), FLOOR(2, 0), start_source=FLOOR(-1, 0))
+    assert p.steps[0].source == FLOOR(-1, 0) and p.steps[0].q_disengaged is not None

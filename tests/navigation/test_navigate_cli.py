@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from typer.testing import CliRunner
 
 from smac_opt.cli import app
@@ -21,7 +23,8 @@ def test_navigate_json_trajectories_and_plot(tmp_path):
     assert r.exit_code == 0, r.output
     rep = json.loads(r.stdout)
     assert rep["inching"] == len(rep["steps"]) == 5
-    assert rep["total_time_s"] == rep["motion_time_s"] + 5 * (20 + 10)
+    # five engages; four disengages: the first step swings the free foot, docked nowhere
+    assert rep["total_time_s"] == pytest.approx(rep["motion_time_s"] + 5 * 20 + 4 * 10)
     assert {"ompl_calls", "step_cache_hits", "motion_cache_hits", "wall_s"} <= set(rep["planner"])
     assert rep["motor"]["within_rating"] is True
     traj = json.loads(out.read_text())["steps"]

@@ -44,8 +44,10 @@ def test_motions_respect_the_joint_limits_and_chain_up(climb):
         if prev is not None:
             assert np.allclose(m.trajectory.q[0], prev.step.q_engaged, atol=1e-9)
         prev = m
+    # the first step swings the free foot: an engage but no disengage (issue: 156.5 s charged for 146.5 s)
+    assert climb.path.steps[0].source is None and all(s.source is not None for s in climb.path.steps[1:])
     assert climb.total_time_s == pytest.approx(
-        climb.motion_time_s + climb.path.inching * (PAPER_ENGAGE_S + PAPER_DISENGAGE_S))
+        climb.motion_time_s + climb.path.inching * PAPER_ENGAGE_S + (climb.path.inching - 1) * PAPER_DISENGAGE_S)
 
 
 def test_same_seed_same_motions(climb):
