@@ -25,6 +25,10 @@ Cell = tuple[int, int, int]
 MAX_CELLS = 10**8
 """Largest dense grid accepted (cells of the bounding box), about 100 MB as bool."""
 
+MAX_COORDINATE = 10**6
+"""Largest |x|, |y|, |z| of a cell or face: far beyond any grid `MAX_CELLS` allows, and small
+enough that every sum of coordinates stays exact in int64 and float64."""
+
 
 class Direction(enum.IntEnum):
     """The six face directions of a cubic block, as outward unit normals."""
@@ -125,6 +129,8 @@ class Face:
             cell = (int(parts[0]), int(parts[1]), int(parts[2]))
         except ValueError:
             raise InvalidStructureError(f"face {text!r}: X, Y and Z must be integers") from None
+        if any(abs(v) > MAX_COORDINATE for v in cell):
+            raise InvalidStructureError(f"face {text!r}: coordinates must be within +-{MAX_COORDINATE:,}")
         return cls(cell, Direction.parse(parts[3]))
 
 
@@ -157,6 +163,7 @@ class Structure:
         g = np.ascontiguousarray(g[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]])
         g.flags.writeable = False
         o = (o[0] + lo[0], o[1] + lo[1], o[2] + lo[2])
+        _check_coordinates(o, g.shape)
         if o[2] < 0:
             raise InvalidStructureError(f"cells below the floor (z = {o[2]} < 0)")
         self._grid = g
@@ -166,16 +173,15 @@ class Structure:
     @classmethod
     def from_cells(cls, cells: Iterable[Iterable[int]]) -> Structure:
         """Build from integer cells ``(x, y, z)``; duplicates are merged."""
-        arr = np.asarray(list(cells))
+        try:
+            arr = np.asarray(list(cells))
+        except (TypeError, ValueError):  # ragged rows, or values numpy cannot hold
+            raise InvalidStructureError("cells must be (x, y, z) triples of integers") from None
         if arr.size == 0:
             raise InvalidStructureError("structure contains no blocks")
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise InvalidStructureError(f"cells must be (x, y, z) triples, got shape {arr.shape}")
-        if not np.issubdtype(arr.dtype, np.integer):
-            if not np.issubdtype(arr.dtype, np.number) or not np.all(np.isfinite(arr)) \
-                    or not np.all(arr == np.round(arr)):
-                raise InvalidStructureError("cell coordinates must be integers")
-        arr = arr.astype(np.int64)
+        arr = _integer_cells(arr)
         lo = arr.min(axis=0)
         shape = tuple(int(s) for s in arr.max(axis=0) - lo + 1)
         _check_size(shape)
@@ -367,6 +373,31 @@ def _occupied_bounds(grid: np.ndarray) -> tuple[list[int], list[int]]:
     return lo, hi
 
 
+def _integer_cells(arr: np.ndarray) -> np.ndarray:
+    """An (n, 3) array of cells as int64, every coordinate an integer within `MAX_COORDINATE`."""
+    if arr.dtype == object:  # Python ints too big for int64, or mixed types
+        values = arr.ravel().tolist()
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+            raise InvalidStructureError("cell coordinates must be integers")
+        if any(abs(v) > MAX_COORDINATE for v in values):
+            raise InvalidStructureError(f"cell coordinates must be within +-{MAX_COORDINATE:,}")
+        return np.asarray(values, dtype=np.int64).reshape(arr.shape)
+    if arr.dtype.kind not in "iuf":  # bool, complex, timedelta, strings ...
+        raise InvalidStructureError("cell coordinates must be integers")
+    if arr.dtype.kind == "f" and not (np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
+        raise InvalidStructureError("cell coordinates must be integers")
+    if np.any(arr < -MAX_COORDINATE) or np.any(arr > MAX_COORDINATE):
+        raise InvalidStructureError(f"cell coordinates must be within +-{MAX_COORDINATE:,}")
+    return arr.astype(np.int64)
+
+
+def _check_coordinates(origin: Cell, shape: tuple[int, ...]) -> None:
+    """Every cell of a grid of ``shape`` placed at ``origin`` lies within `MAX_COORDINATE`."""
+    if any(o < -MAX_COORDINATE or o + n - 1 > MAX_COORDINATE for o, n in zip(origin, shape)):
+        raise InvalidStructureError(f"cell coordinates must be within +-{MAX_COORDINATE:,}; "
+                                    f"a grid of {' x '.join(map(str, shape))} at {list(origin)} is not")
+
+
 def _check_size(shape: Iterable[int]) -> None:
     dims = [int(s) for s in shape]
     n = int(np.prod(dims, dtype=object))
@@ -379,8 +410,12 @@ def _check_size(shape: Iterable[int]) -> None:
 def _as_bool_grid(a: np.ndarray) -> np.ndarray:
     """0/1 or bool values to a bool grid; anything else is refused with the culprit."""
     if a.dtype == bool:
+        raw = a.view(np.uint8)  # a bool read from a file may hold any byte; only 0 and 1 are booleans
+        if (raw > 1).any():
+            raise InvalidStructureError(f"voxel values must be 0 or 1; found the byte {int(raw.max())} in a boolean "
+                                        f"array ({int((raw > 1).sum())} cells)")
         return a
-    if not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+    if a.dtype.kind not in "iuf":  # numpy counts timedelta64 as an integer type
         raise InvalidStructureError(f"voxel values must be 0/1 or boolean, got dtype {a.dtype}")
     if np.issubdtype(a.dtype, np.floating) and np.isnan(a).any():
         raise InvalidStructureError(f"voxel array contains NaN ({int(np.isnan(a).sum())} cells)")

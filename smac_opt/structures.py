@@ -13,19 +13,34 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidStructureError, UnknownNameError
-from .lattice import Structure
+from .lattice import MAX_CELLS, Structure
+
+
+MAX_SIDE = 1000
+"""Longest side (cells) a generator accepts: a 1000 x 1000 x 100 grid is `lattice.MAX_CELLS`."""
 
 
 def _positive(**values: int) -> None:
     for name, v in values.items():
-        if int(v) != v or v < 1:
+        if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool)) or v < 1:
             raise InvalidStructureError(f"{name} must be a positive integer, got {v!r}")
+        if v > MAX_SIDE:
+            raise InvalidStructureError(f"{name} = {v} is over the limit of {MAX_SIDE} cells")
+
+
+def _grid(shape: tuple[int, int, int], fill: bool = False) -> np.ndarray:
+    """A bool grid of ``shape``, refused before allocation when over `MAX_CELLS`."""
+    n = int(np.prod(shape, dtype=object))
+    if n > MAX_CELLS:
+        raise InvalidStructureError(f"a {' x '.join(map(str, shape))} grid is {n:,} cells, "
+                                    f"over the limit of {MAX_CELLS:,}")
+    return np.full(shape, fill, dtype=bool)
 
 
 def plane(width: int = 10, depth: int = 10) -> Structure:
     """One layer of ``width x depth`` blocks (paper §V: 10x10, 100 blocks)."""
     _positive(width=width, depth=depth)
-    return Structure(np.ones((width, depth, 1), dtype=bool))
+    return Structure(_grid((width, depth, 1), fill=True))
 
 
 def pyramid(base: int = 10, steps: int = 4, shrink: int = 2, floor: bool = True) -> Structure:
@@ -39,7 +54,7 @@ def pyramid(base: int = 10, steps: int = 4, shrink: int = 2, floor: bool = True)
     sides = [base] * bool(floor) + [base - shrink * i for i in range(steps)]
     if sides[-1] < 1:
         raise InvalidStructureError(f"pyramid with base {base} cannot have {steps} steps shrinking by {shrink}")
-    grid = np.zeros((base, base, len(sides)), dtype=bool)
+    grid = _grid((base, base, len(sides)))
     for z, side in enumerate(sides):
         m = (base - side) // 2
         grid[m : m + side, m : m + side, z] = True
@@ -50,7 +65,7 @@ def cube(side: int = 3, hollow: bool = False) -> Structure:
     """A solid cube (``side**3`` blocks, 27 by default) or a hollow shell
     (``side**3 - (side - 2)**3``; 2,168 blocks for side 20)."""
     _positive(side=side)
-    grid = np.ones((side, side, side), dtype=bool)
+    grid = _grid((side, side, side), fill=True)
     if hollow and side > 2:
         grid[1:-1, 1:-1, 1:-1] = False
     return Structure(grid)
@@ -60,7 +75,7 @@ def stairs(steps: int = 4, width: int = 2) -> Structure:
     """Solid stairs: column ``x = i`` is ``i + 1`` high, ``width`` deep
     (``width * steps * (steps + 1) / 2`` blocks; 20 by default)."""
     _positive(steps=steps, width=width)
-    grid = np.zeros((steps, width, steps), dtype=bool)
+    grid = _grid((steps, width, steps))
     for i in range(steps):
         grid[i, :, : i + 1] = True
     return Structure(grid)
@@ -69,7 +84,7 @@ def stairs(steps: int = 4, width: int = 2) -> Structure:
 def tower(side: int = 2, height: int = 8) -> Structure:
     """A square tower (``side**2 * height`` blocks; 32 by default)."""
     _positive(side=side, height=height)
-    return Structure(np.ones((side, side, height), dtype=bool))
+    return Structure(_grid((side, side, height), fill=True))
 
 
 def temple(width: int = 7, depth: int = 5, column_height: int = 3) -> Structure:
@@ -82,7 +97,7 @@ def temple(width: int = 7, depth: int = 5, column_height: int = 3) -> Structure:
     if width < 3 or depth < 3:
         raise InvalidStructureError("temple needs width and depth of at least 3")
     top = column_height + 1
-    grid = np.zeros((width, depth, top + 1), dtype=bool)
+    grid = _grid((width, depth, top + 1))
     grid[:, :, 0] = True
     grid[:, :, top] = True
     for x in range(width):
@@ -103,8 +118,8 @@ def castle(size: int = 9, wall_height: int = 3, tower_height: int = 5) -> Struct
     _positive(size=size, wall_height=wall_height, tower_height=tower_height)
     if size < 5 or tower_height <= wall_height:
         raise InvalidStructureError("castle needs size >= 5 and towers taller than the walls")
-    grid = np.zeros((size, size, tower_height), dtype=bool)
-    ring = np.zeros((size, size), dtype=bool)
+    grid = _grid((size, size, tower_height))
+    ring = _grid((size, size))
     ring[[0, -1], :] = True
     ring[:, [0, -1]] = True
     grid[:, :, :wall_height] = ring[:, :, None]
@@ -125,7 +140,7 @@ def arch(span: int = 3, height: int = 3, depth: int = 1) -> Structure:
     ``depth * (2 * height + span + 2)``; 11 by default.
     """
     _positive(span=span, height=height, depth=depth)
-    grid = np.zeros((span + 2, depth, height + 1), dtype=bool)
+    grid = _grid((span + 2, depth, height + 1))
     grid[[0, -1], :, :height] = True
     grid[:, :, height] = True
     return Structure(grid)
@@ -139,10 +154,10 @@ def bridge(span: int = 6, width: int = 2, pier_height: int = 2, cantilever: int 
     32 by default.
     """
     _positive(span=span, width=width, pier_height=pier_height)
-    if cantilever < 0:
-        raise InvalidStructureError(f"cantilever must be >= 0, got {cantilever}")
+    if not isinstance(cantilever, (int, np.integer)) or isinstance(cantilever, bool) or not 0 <= cantilever <= MAX_SIDE:
+        raise InvalidStructureError(f"cantilever must be an integer 0 to {MAX_SIDE}, got {cantilever!r}")
     length = span + 2 + 2 * cantilever
-    grid = np.zeros((length, width, pier_height + 1), dtype=bool)
+    grid = _grid((length, width, pier_height + 1))
     grid[[cantilever, cantilever + span + 1], :, :pier_height] = True
     grid[:, :, pier_height] = True
     return Structure(grid)
@@ -189,8 +204,9 @@ def get(name: str) -> Structure:
     """The built-in structure called ``name``; `UnknownNameError` lists the choices."""
     key = name.strip().lower().replace("_", "-")
     if key not in BUILTINS:
+        shown = repr(name) if len(name) <= 60 else repr(name[:57]) + "..."
         raise UnknownNameError(
-            f"unknown structure {name!r}: not a built-in ({', '.join(BUILTINS)}) "
+            f"unknown structure {shown}: not a built-in ({', '.join(BUILTINS)}) "
             f"and not a file path ending in .npy, .json, .vox, .stl or .obj"
         )
     return BUILTINS[key].factory()

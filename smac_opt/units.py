@@ -33,6 +33,32 @@ _DIMENSIONS = {
 # "kg-cm", "kgcm", "kg.cm", "kgf-cm" all mean kilogram-force centimetre.
 _KGCM = re.compile(r"kgf?[-.*·]?cm", re.IGNORECASE)
 
+MAX_QUANTITY_CHARS = 100
+"""Longest quantity text read; pint evaluates what it is given, so the input is kept small."""
+# pint evaluates powers exactly: "10**10**10" would compute a 10-billion-digit integer.
+_POWER = re.compile(r"\*\*|\^")
+_EXPONENT = re.compile(r"\s*(\(\s*[-+]?\d{1,2}(\.\d{1,3})?\s*\)|[-+]?\d{1,2}(\.\d{1,3})?)(?!\s*(\*\*|\^|[\d.]))")
+
+
+def _powers_are_small(text: str) -> bool:
+    """Every power raises a unit name, or a bracket with no numbers in it, to a literal of at most two digits."""
+    for m in _POWER.finditer(text):
+        if not _EXPONENT.match(text, m.end()):
+            return False
+        base = text[: m.start()].rstrip()
+        if base.endswith(")"):
+            depth, i = 0, len(base) - 1
+            while i >= 0:
+                depth += {")": 1, "(": -1}.get(base[i], 0)
+                if depth == 0:
+                    break
+                i -= 1
+            if any(ch.isdigit() for ch in base[i:]):
+                return False
+        elif not base or not (base[-1].isalpha() or base[-1] == "_"):
+            return False
+    return True
+
 
 @lru_cache(maxsize=1)
 def _registry():
@@ -55,6 +81,12 @@ def parse_quantity(text: str | float, dimension: str, *, default_unit: str | Non
     raw = str(text).strip()
     if not raw:
         raise UnitError(f"empty {dimension.replace('_', ' ')}")
+    if len(raw) > MAX_QUANTITY_CHARS or not raw.isprintable():
+        raise UnitError(f"{raw[:40]!r}... is not a quantity (at most {MAX_QUANTITY_CHARS} printable characters); "
+                        f"give {_label(dimension)} such as {_EXAMPLES[dimension]}")
+    if not _powers_are_small(raw):
+        raise UnitError(f"cannot read {raw!r} as {_label(dimension)}: powers apply to units only, with a "
+                        f"small whole exponent (e.g. deg/s**2)")
     ureg = _registry()
     spelled = _KGCM.sub("(kilogram_force*centimeter)", raw)
     try:
