@@ -1,7 +1,9 @@
 """The `smac` command line. Each pipeline stage adds its commands from its own module.
 
 Every `SmacError` becomes one line on stderr and the error's exit code
-(2 bad input, 1 no solution); no traceback reaches the user.
+(2 bad input, 1 no solution); no traceback reaches the user. A file-system
+error on a path the user gave is one line and exit 2; Ctrl-C is one line
+and exit 130 (writes are atomic, so no file is left half-written).
 """
 
 from __future__ import annotations
@@ -21,8 +23,20 @@ class _SmacGroup(TyperGroup):
         try:
             return super().invoke(ctx)
         except SmacError as exc:
-            typer.echo(f"smac: error: {exc}", err=True)
-            raise typer.Exit(exc.exit_code) from None
+            _fail(str(exc), exc.exit_code)
+        except OSError as exc:  # a path that passed the checks but failed when used
+            where = f"{exc.filename}: " if exc.filename else ""
+            _fail(f"{where}{(exc.strerror or str(exc)).lower()}", 2)
+        except KeyboardInterrupt:
+            _fail("interrupted; every file written is complete (writes are atomic), later ones were not written",
+                  130)
+
+
+def _fail(message: str, code: int):
+    """One line on stderr, whatever the message holds (file names may contain newlines)."""
+    line = " ".join(message.replace("\r", " ").split("\n")).strip() or "failed"
+    typer.echo(f"smac: error: {line}", err=True)
+    raise typer.Exit(code) from None
 
 
 app = typer.Typer(

@@ -10,10 +10,10 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from ..errors import InvalidInputError
+from ..errors import InfeasibleDesignError, InvalidInputError
 from ..units import parse_quantity, to_kgcm
 from . import app
-from .output import console, emit_json
+from .output import check_count, check_number, console, emit_json, seed_option
 
 BlockSideOpt = Annotated[str, typer.Option("--block-side", help="Block side L: in, mm, cm or m.")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON.")]
@@ -32,6 +32,18 @@ def _length_or_fraction(text: str, block_side: float, what: str) -> float:
 
 BLOCK_SIDE_RANGE_M = (0.005, 2.0)
 """Block sides the models are meant for: a 5 mm to 2 m cube (the paper's is 76.2 mm)."""
+LINK_RANGE_OVER_L = (0.1, 10.0)
+"""Link lengths A = D and B = C the models are meant for, in multiples of L (the paper's: 1.375 and 1.506)."""
+FOOT_OFFSET_MAX_OVER_L = 0.5
+"""Link A must stand on its face: its axis at most half a block side from the dock centre."""
+MAX_SAFETY_FACTOR = 100.0
+STUCK_JOINT = "middle joint J3 limit"
+"""A loop whose middle joint turns past its limit folds the robot onto itself: no stance, so no design."""
+
+
+def _link_ratio(value: float, option: str) -> float:
+    lo, hi = LINK_RANGE_OVER_L
+    return check_number(value, option, low=lo, high=hi, unit="L")
 
 
 def _block_side(text: str) -> float:
@@ -75,13 +87,16 @@ def size_links(
     """Size links B = C by the convex-corner vector loop (paper §III-B), or optimize over all motions."""
     from ..design.codesign import optimize_links
     from ..design.geometry import PAPER_AD_OVER_L, PAPER_BC_OVER_L, SMAC_CODE_BC_OVER_L, InchwormGeometry
-    from ..design.vector_loop import LoopAssumptions, solve_convex_corner
+    from ..design.vector_loop import LoopAssumptions, pitch_cos_limit, solve_convex_corner
 
     L = _block_side(block_side)
     cl = _length_or_fraction(clearance, L, "clearance")
     f = _length_or_fraction(foot_offset, L, "foot offset")
-    if not (math.isfinite(a_over_l) and a_over_l > 0 and math.isfinite(b_over_l) and b_over_l > 0):
-        raise InvalidInputError("--a-over-l and --b-over-l must be positive")
+    _link_ratio(a_over_l, "--a-over-l")
+    _link_ratio(b_over_l, "--b-over-l")
+    if abs(f) > FOOT_OFFSET_MAX_OVER_L * L:
+        raise InvalidInputError(f"--foot-offset {foot_offset!r} = {f / L:.3g} L is off the face: give at most "
+                                f"{FOOT_OFFSET_MAX_OVER_L:g} L either way")
     assumptions = LoopAssumptions(a_datum, clearance_datum, elbow)
     geom = replace(InchwormGeometry.scaled(L, a_over_l, b_over_l), foot_offset=f)
     paper = {"A_over_L": PAPER_AD_OVER_L, "B_over_L": PAPER_BC_OVER_L, "clearance_over_L": 0.25}
@@ -92,6 +107,12 @@ def size_links(
         solver = res.solver
     else:
         sol = solve_convex_corner(geom, cl, unknown=solve_for, assumptions=assumptions)
+        stuck = [w for w in sol.joint_limit_warnings if STUCK_JOINT in w]
+        if stuck:
+            raise InfeasibleDesignError(
+                f"infeasible: {stuck[0]}: the loop closes only with the middle joint folded past its "
+                f"{math.degrees(math.acos(pitch_cos_limit(geom))):.0f} deg limit (B = C = {sol.b_over_l:.3g} L, "
+                f"clearance {sol.clearance_over_l:.3g} L); the robot could not take this stance")
         out = {**_geometry_dict(sol.geometry), "mode": "a" if solve_for == "b" else "b",
                "solved_for": solve_for, "solved_value_m": sol.value, "solved_value_over_L": sol.value_over_l,
                "clearance_m": sol.clearance, "clearance_over_L": sol.clearance_over_l,
@@ -126,17 +147,19 @@ def size_motor_cmd(
     speed: Annotated[str, typer.Option("--speed", help="Joint speed: deg/s or rad/s.")] = "30deg/s",
     acceleration: Annotated[Optional[str], typer.Option(
         "--acceleration", help="Ramp acceleration (deg/s**2); default: 90 deg move in thirds.")] = None,
-    safety_factor: Annotated[float, typer.Option("--safety-factor", help="Rated torque / worst case.")] = 1.5,
+    safety_factor: Annotated[float, typer.Option(
+        "--safety-factor", help="Rated torque / worst case, 1 to 100.")] = 1.5,
     catalog: Annotated[Optional[Path], typer.Option("--catalog", help="Motor catalog JSON.")] = None,
     b_over_l: Annotated[float, typer.Option("--b-over-l", help="B = C as a multiple of L.")] = 1.506,
-    starts: Annotated[int, typer.Option("--starts", help="Multi-start runs per objective and case.")] = 3,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the multi-start generator.")] = 0,
+    starts: Annotated[int, typer.Option("--starts", help="Multi-start runs per objective and case, 1 to 100.")] = 3,
+    seed: Annotated[int, seed_option("Seed of the multi-start generator.")] = 0,
     json_out: JsonOpt = False,
 ) -> None:
     """Worst-case joint torque, motor selection (fixed point on motor mass), interface loads."""
     from ..design.geometry import PAPER_AD_OVER_L, InchwormGeometry
     from ..design.interface import PAPER_INTERFACE_TORQUE_KGCM, PAPER_SCREW_LOAD_N
     from ..design.motors import PAPER_MOTOR, PAPER_WORST_TORQUE_KGCM, load_catalog, size_motor
+    from ..design.solve import MAX_STARTS
     from ..design.torque import TrapezoidalProfile
 
     L = _block_side(block_side)
@@ -144,11 +167,16 @@ def size_motor_cmd(
     acc = None if acceleration is None else parse_quantity(acceleration, "angular_acceleration")
     if v <= 0:
         raise InvalidInputError(f"speed must be positive, got {speed!r}")
-    if not (math.isfinite(b_over_l) and b_over_l > 0) or starts < 1:
-        raise InvalidInputError("--b-over-l must be positive and --starts at least 1")
+    if acc is not None and acc <= 0:
+        raise InvalidInputError(f"--acceleration {acceleration!r} must be positive: a ramp of 0 never reaches "
+                                f"the speed (e.g. 60deg/s**2)")
+    check_number(safety_factor, "--safety-factor", low=1.0, high=MAX_SAFETY_FACTOR)
+    _link_ratio(b_over_l, "--b-over-l")
+    check_count(starts, "--starts", 1, MAX_STARTS)
+    profile = TrapezoidalProfile(v, acc)
     motors = load_catalog(catalog)
     geom = InchwormGeometry.scaled(L, PAPER_AD_OVER_L, b_over_l)
-    res = size_motor(geom, profile=TrapezoidalProfile(v, acc), catalog=motors, safety_factor=safety_factor,
+    res = size_motor(geom, profile=profile, catalog=motors, safety_factor=safety_factor,
                      starts=starts, seed=seed)
     w, t = res.torque.worst, res.torque
     out = {

@@ -13,8 +13,13 @@ from ..formats import atomic_write, load_structure
 from ..lattice import Face
 from ..units import parse_quantity, to_kgcm
 from . import app
-from .output import console, emit_json
+from .output import (
+    check_distinct, check_figure_path, check_file_path, check_number, console, emit_json, seed_option,
+)
 from .structure import PitchOpt, StructureArg, UpAxisOpt
+
+MAX_WEIGHT = 1000.0
+"""Heuristic weights above this make Face* a greedy search; no cost bound worth the name is left."""
 
 
 @app.command("navigate")
@@ -25,10 +30,10 @@ def navigate(
     planner: Annotated[str, typer.Option("--planner", help="OMPL planner.")] = "RRTConnect",
     cost: Annotated[str, typer.Option("--cost", help="inching (Manhattan, the paper's) or steps.")] = "inching",
     weight: Annotated[float, typer.Option(
-        "--weight", help="Heuristic weight >= 1: faster search, cost at most weight x optimal.")] = 1.0,
+        "--weight", help="Heuristic weight 1 to 1000: faster search, cost at most weight x optimal.")] = 1.0,
     engage: Annotated[str, typer.Option("--engage", help="Gripper engage time per step.")] = "20s",
     disengage: Annotated[str, typer.Option("--disengage", help="Gripper disengage time per step.")] = "10s",
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the motion planner.")] = 0,
+    seed: Annotated[int, seed_option("Seed of the motion planner.")] = 0,
     out: Annotated[Optional[Path], typer.Option("--out", help="Write the trajectories (JSON).")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Picture of the footsteps (.png, .pdf, .svg).")
                     ] = None,
@@ -38,13 +43,22 @@ def navigate(
 ) -> None:
     """Walk a foot from one face to another: steps, motion times, peak torques. Exit 1 if no path."""
     from ..design.motors import PAPER_MOTOR, load_catalog
+    from ..errors import InvalidInputError
+    from ..navigation.facestar import COSTS
     from ..navigation.motion import MotionConfig
     from ..navigation.navigator import Navigator
 
-    s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     a, b = Face.parse(start), Face.parse(goal)
-    nav = Navigator(s, motion=MotionConfig(planner=planner), cost=cost, seed=seed,
-                    engage_s=_seconds(engage, "--engage"), disengage_s=_seconds(disengage, "--disengage"))
+    if cost not in COSTS:
+        raise InvalidInputError(f"--cost {cost!r}: choose one of {', '.join(COSTS)}")
+    check_number(weight, "--weight", low=1.0, high=MAX_WEIGHT)
+    engage_s, disengage_s = _seconds(engage, "--engage"), _seconds(disengage, "--disengage")
+    motion = MotionConfig(planner=planner)
+    check_file_path(out, "--out")
+    check_figure_path(plot, "--plot")
+    check_distinct({"--out": out, "--plot": plot})
+    s = load_structure(structure, up_axis=up_axis, pitch=pitch)
+    nav = Navigator(s, motion=motion, cost=cost, seed=seed, engage_s=engage_s, disengage_s=disengage_s)
     result = nav.navigate(a, b, weight=weight)
     motor = next(m for m in load_catalog() if m.name == PAPER_MOTOR)
     report = _report(result, motor, nav.checker)
@@ -79,7 +93,13 @@ def _seconds(text: str, what: str) -> float:
     value = parse_quantity(text, "time", default_unit="s")
     if value < 0:
         raise InvalidInputError(f"{what} must not be negative, got {text!r}")
+    if value > MAX_GRIPPER_S:
+        raise InvalidInputError(f"{what} {text!r} is over the limit of {MAX_GRIPPER_S:g} s")
     return value
+
+
+MAX_GRIPPER_S = 3600.0
+"""An hour to engage or disengage a gripper is surely a typo."""
 
 
 def _step(m) -> dict:

@@ -8,12 +8,20 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
+from ..errors import InvalidInputError
 from ..formats import atomic_write, load_structure
-from ..planning.plan import plan_construction
+from ..planning.claims import CLAIM_RULES
+from ..planning.plan import METHODS, plan_construction
 from ..site import Site, parse_column
 from . import app
-from .output import console, emit_json
+from .output import (
+    MAX_ROBOTS, check_count, check_distinct, check_figure_path, check_file_path, check_number, console, emit_json,
+    seed_option,
+)
 from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
+
+MAX_TIME_LIMIT_S = 86_400.0
+"""A day per division MILP; anything longer is a typo."""
 
 
 @app.command("plan")
@@ -25,8 +33,9 @@ def plan(
         "--feed", help="Feeding location X,Y on the floor beside the structure; repeat for several. "
                        "Default: the floor's low corner.")] = None,
     divisions: Annotated[str, typer.Option("--divisions", help="Division method: auto, milp or graph.")] = "auto",
-    time_limit: Annotated[float, typer.Option("--time-limit", help="Seconds per division MILP.")] = 10.0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed for the robots' start faces.")] = 0,
+    time_limit: Annotated[float, typer.Option(
+        "--time-limit", help="Seconds per division MILP (more than 0, at most 86400).")] = 10.0,
+    seed: Annotated[int, seed_option("Seed for the robots' start faces.")] = 0,
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print the whole plan as JSON.")] = False,
@@ -37,9 +46,18 @@ def plan(
 
     Exit 0 planned, 1 structure not achievable (names the cells) or no solver result, 2 bad input.
     """
+    check_count(robots, "--robots", 1, MAX_ROBOTS)
+    if claim not in CLAIM_RULES:
+        raise InvalidInputError(f"--claim {claim!r}: choose one of {', '.join(CLAIM_RULES)}")
+    if divisions not in METHODS:
+        raise InvalidInputError(f"--divisions {divisions!r}: choose one of {', '.join(METHODS)}")
+    check_number(time_limit, "--time-limit", low=0.0, high=MAX_TIME_LIMIT_S, low_open=True, unit="s")
+    feeds = [parse_column(f) for f in feed] if feed else None
+    check_file_path(save, "--save")
+    check_figure_path(plot, "--plot")
+    check_distinct({"--save": save, "--plot": plot})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
-    feeds = [parse_column(f) for f in feed] if feed else None
     site = Site.default(s, robots, feeds=feeds, seed=seed)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name)
     if save is not None:

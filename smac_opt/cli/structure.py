@@ -13,14 +13,14 @@ from ..formats import load_structure
 from ..lattice import Structure
 from ..planning.achievability import unsupported_cells
 from . import app
-from .output import console, emit_json
+from .output import check_figure_path, console, emit_json
 
 StructureArg = Annotated[str, typer.Argument(
     help="A built-in name (see `smac structures`) or a file: .npy, .json, .vox, .stl, .obj.")]
 UpAxisOpt = Annotated[Optional[int], typer.Option(
     "--up-axis", help="Array/mesh axis that points up (0, 1 or 2); default 2.")]
 PitchOpt = Annotated[float, typer.Option(
-    "--pitch", help="Meshes only: block side in mesh units.")]
+    "--pitch", help="Meshes only: block side in mesh units (positive).")]
 
 
 def structure_name(source: str) -> str:
@@ -93,9 +93,10 @@ def show(
     pitch: PitchOpt = 1.0,
 ) -> None:
     """Draw a structure in 3-D; unsupported cells in red."""
+    check_figure_path(out, "--out")
+    s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     from ..viz import plot_structure, save_figure
 
-    s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     bad = unsupported_cells(s)
     name = structure_name(structure)
     title = f"{name}: {len(s)} blocks" + (f", {len(bad)} unsupported (red)" if bad else "")

@@ -13,32 +13,39 @@ from rich.table import Table
 from ..errors import InvalidInputError
 from ..formats import load_structure
 from . import _SmacGroup, app
-from .output import console, emit_json
+from .output import MAX_ROBOTS, check_count, check_folder_path, check_seed, console, emit_json, seed_option
 from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
 
 study = typer.Typer(cls=_SmacGroup, help="Studies over many runs (paper §V).", no_args_is_help=True)
 app.add_typer(study, name="study")
 
-MAX_ROBOTS = 1024
-"""More robots than this in one run is surely a typo."""
+MAX_SEEDS = 1000
+"""Runs per robot count."""
+MAX_MARGIN = 100
+"""Floor cells around the footprint; the floor grows with the square of the margin."""
+MAX_ROBOTS_TEXT = 200
 
 
 def parse_robot_counts(text: str) -> tuple[int, ...]:
     """Read ``--robots``: a range ``1-4``, a list ``1,2,4``, or both ``1-4,8,16``; positive, no repeats."""
+    text = str(text)
+    if len(text) > MAX_ROBOTS_TEXT:
+        raise InvalidInputError(f"--robots {text[:40]!r}...: longer than {MAX_ROBOTS_TEXT} characters")
     counts: list[int] = []
-    for part in (p.strip() for p in str(text).split(",")):
+    for part in (p.strip() for p in text.split(",")):
         lo, dash, hi = part.partition("-")
         try:
-            values = list(range(int(lo), int(hi) + 1)) if dash else [int(part)]
+            ends = (int(lo), int(hi)) if dash else (int(part),)
         except ValueError:
             raise InvalidInputError(f"--robots {text!r}: expected a range such as 1-4 or a list such as 1,2,4"
                                     ) from None
+        bad = [n for n in ends if not 1 <= n <= MAX_ROBOTS]  # before the range is made: 1-99999999999 is not
+        if bad:
+            raise InvalidInputError(f"--robots {text!r}: robot counts must be 1 to {MAX_ROBOTS}, got {bad[0]}")
+        values = list(range(ends[0], ends[-1] + 1))
         if not values:
             raise InvalidInputError(f"--robots {text!r}: range {part} is empty (write the low count first)")
         counts += values
-    bad = [n for n in counts if not 1 <= n <= MAX_ROBOTS]
-    if bad:
-        raise InvalidInputError(f"--robots {text!r}: robot counts must be 1 to {MAX_ROBOTS}, got {bad[0]}")
     if len(set(counts)) != len(counts):
         raise InvalidInputError(f"--robots {text!r}: a robot count is repeated")
     return tuple(counts)
@@ -50,12 +57,14 @@ def scalability_cmd(
     out: Annotated[Path, typer.Option("--out", help="Folder for scalability.csv, scalability.png, behaviours.png.")],
     robots: Annotated[str, typer.Option("--robots", help="Robot counts: a range 1-4, a list 1,2,4, or 1-4,8,16.")
                       ] = "1-4",
-    seeds: Annotated[int, typer.Option("--seeds", help="Runs per robot count (seeds SEED .. SEED+K-1).")] = 1,
-    seed: Annotated[int, typer.Option("--seed", help="First seed (robot starts and the run's draws).")] = 0,
+    seeds: Annotated[int, typer.Option(
+        "--seeds", help="Runs per robot count (seeds SEED .. SEED+K-1), 1 to 1000.")] = 1,
+    seed: Annotated[int, seed_option("First seed (robot starts and the run's draws).")] = 0,
     claim: Annotated[str, typer.Option("--claim", help="auction (paper) or optimal.")] = "auction",
     timing: Annotated[str, typer.Option(
         "--timing", help="paper: 40 s per step; ompl: planned motions + 20 s engage + 10 s disengage.")] = "paper",
-    margin: Annotated[int, typer.Option("--margin", help="Floor cells around the structure's footprint.")] = 1,
+    margin: Annotated[int, typer.Option(
+        "--margin", help="Floor cells around the structure's footprint, 0 to 100.")] = 1,
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print the study as JSON.")] = False,
@@ -70,10 +79,10 @@ def scalability_cmd(
     from ..viz import plot_behaviours, plot_scalability, save_figure
 
     counts = parse_robot_counts(robots)
-    if out.exists() and not out.is_dir():
-        raise InvalidInputError(f"--out {out} is a file; give a folder")
-    if seeds < 1:
-        raise InvalidInputError(f"--seeds must be at least 1, got {seeds}")
+    check_count(seeds, "--seeds", 1, MAX_SEEDS)
+    check_seed(seed, runs=seeds)
+    check_count(margin, "--margin", 0, MAX_MARGIN)
+    check_folder_path(out, "--out")
     if claim not in CLAIM_RULES:
         raise InvalidInputError(f"--claim {claim!r}: choose one of {', '.join(CLAIM_RULES)}")
     config = SimConfig(timing=timing, seed=seed)
