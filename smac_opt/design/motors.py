@@ -51,41 +51,65 @@ class Motor:
         return self.rated_torque / KGCM_IN_NM
 
 
+MAX_CATALOG_BYTES = 4 * 2**20
+"""Largest motor catalog file read."""
+
+
 def load_catalog(path: str | Path | None = None) -> tuple[Motor, ...]:
     """Read a motor catalog JSON (default: the packaged ``data/motors.json``).
 
     Each entry needs name, rated_torque_kgcm, mass_kg, speed_s_per_60deg,
-    voltage_V and a non-empty source; stall_torque_kgcm is optional.
+    voltage_V and a non-empty source; stall_torque_kgcm is optional. Numbers
+    must be finite and positive; anything else raises `InvalidInputError`
+    naming the entry and the field.
     """
+    from ..formats import parse_json_bytes, read_bounded
+
+    label = f"motor catalog {path}" if path is not None else "motor catalog motors.json"
     try:
-        text = (Path(path).read_text() if path is not None
-                else resources.files("smac_opt").joinpath("data/motors.json").read_text())
-        data = json.loads(text)
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(f"cannot read motor catalog {path}: {exc}") from None
+        raw = (read_bounded(path, MAX_CATALOG_BYTES, label) if path is not None
+               else resources.files("smac_opt").joinpath("data/motors.json").read_bytes())
+    except OSError as exc:
+        raise InvalidInputError(f"cannot read {label}: {(exc.strerror or str(exc)).lower()}") from None
+    data = parse_json_bytes(raw, label)
     entries = data.get("motors") if isinstance(data, dict) else data
     if not isinstance(entries, list) or not entries:
-        raise InvalidInputError(f"motor catalog {path or 'motors.json'} has no 'motors' list")
+        raise InvalidInputError(f"{label} has no 'motors' list")
     motors = []
     for i, e in enumerate(entries):
+        if not isinstance(e, dict):
+            raise InvalidInputError(f"{label}: entry {i} is not an object with name, rated_torque_kgcm, ...")
         try:
-            stall = e.get("stall_torque_kgcm")
-            m = Motor(
-                name=str(e["name"]),
-                rated_torque=float(e["rated_torque_kgcm"]) * KGCM_IN_NM,
-                stall_torque=None if stall is None else float(stall) * KGCM_IN_NM,
-                mass=float(e["mass_kg"]),
-                speed=math.radians(60.0) / float(e["speed_s_per_60deg"]),
-                voltage=float(e["voltage_V"]),
-                source=str(e["source"]),
-            )
-        except (KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
-            raise InvalidInputError(f"motor catalog entry {i}: missing or bad field ({exc})") from None
-        if not (m.rated_torque > 0 and m.mass > 0 and m.speed > 0 and m.source.strip()):
-            raise InvalidInputError(f"motor catalog entry {m.name!r}: torque, mass, speed must be positive "
-                                    "and a source must be cited")
-        motors.append(m)
+            number = {k: _positive_number(e, k) for k in ("rated_torque_kgcm", "mass_kg", "speed_s_per_60deg",
+                                                          "voltage_V")}
+            stall = None if e.get("stall_torque_kgcm") is None else _positive_number(e, "stall_torque_kgcm")
+            name, source = e["name"], e["source"]
+        except KeyError as exc:
+            raise InvalidInputError(f"{label}: entry {i} has no field {exc}") from None
+        if not isinstance(name, str) or not name.strip() or not isinstance(source, str) or not source.strip():
+            raise InvalidInputError(f"{label}: entry {i}: name and source must be non-empty text "
+                                    "(a source must be cited)")
+        motors.append(Motor(
+            name=name,
+            rated_torque=number["rated_torque_kgcm"] * KGCM_IN_NM,
+            stall_torque=None if stall is None else stall * KGCM_IN_NM,
+            mass=number["mass_kg"],
+            speed=math.radians(60.0) / number["speed_s_per_60deg"],
+            voltage=number["voltage_V"],
+            source=source,
+        ))
     return tuple(motors)
+
+
+def _positive_number(entry: dict, key: str) -> float:
+    """``entry[key]`` as a finite positive float (JSON numbers only, not text or true)."""
+    v = entry[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)) or not v > 0:
+        name = entry.get("name")
+        who = f"{name!r}" if isinstance(name, str) else "an entry"
+        shown = repr(v) if len(repr(v)) <= 40 else repr(v)[:37] + "..."
+        raise InvalidInputError(f"motor catalog: {who}: {key} must be a finite positive number, got {shown}")
+    return float(v)
 
 
 def select_motor(required_torque: float, catalog: tuple[Motor, ...], *, safety_factor: float = PAPER_SAFETY_FACTOR,

@@ -13,7 +13,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from ..errors import SolverError
+from ..errors import InvalidInputError, SolverError
 from ..solvers import SolverInfo
 
 log = logging.getLogger(__name__)
@@ -27,6 +27,20 @@ IPOPT_OPTIONS = {
     "ipopt.max_iter": 500,
 }
 """Quiet ipopt with tight tolerances (the design problems are tiny)."""
+
+
+MAX_STARTS = 100
+"""Most multi-start runs per objective and case (each is an ipopt solve of a few ms to 0.5 s)."""
+MAX_SEED = 2**63 - 1
+"""Seeds NumPy's generators accept, with room for seed + k."""
+
+
+def check_starts(starts: int, seed: int) -> None:
+    """Multi-start count 1 .. `MAX_STARTS` and a seed 0 .. `MAX_SEED`, before any solve."""
+    if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or not 1 <= starts <= MAX_STARTS:
+        raise InvalidInputError(f"starts must be an integer 1 to {MAX_STARTS}, got {starts!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InvalidInputError(f"seed must be an integer 0 to 2**63 - 1, got {seed!r}")
 
 
 def ipopt(name: str, nlp: dict) -> ca.Function:

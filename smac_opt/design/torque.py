@@ -30,7 +30,7 @@ from .dynamics import GRAVITY, N_PARAMS, ChainParams, chain_params, functions
 from .geometry import InchwormGeometry
 from .mass import MassBudget
 from ..solvers import SolverInfo
-from .solve import ipopt, run
+from .solve import check_starts, ipopt, run
 
 log = logging.getLogger(__name__)
 
@@ -61,8 +61,9 @@ class TrapezoidalProfile:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidInputError(f"TrapezoidalProfile.{name} must be positive, got {v!r}")
-        if self.acceleration is not None and not (math.isfinite(self.acceleration) and self.acceleration >= 0):
-            raise InvalidInputError(f"acceleration must be non-negative, got {self.acceleration!r}")
+        if self.acceleration is not None and not (math.isfinite(self.acceleration) and self.acceleration > 0):
+            raise InvalidInputError(f"acceleration must be positive (a ramp of 0 never reaches the speed), "
+                                    f"got {self.acceleration!r} rad/s^2")
 
     @property
     def peak_acceleration(self) -> float:
@@ -161,6 +162,7 @@ def maximize(
     over configurations and ``cases``. ``lever`` (m) is the screw tipping
     lever (default L/2). Returns ({objective: Extremum}, merged SolverInfo).
     """
+    check_starts(starts, seed)
     solver, obj_fun = _solver()
     lever = geometry.block_side / 2 if lever is None else lever
     lo = np.array([l for l, _ in geometry.joint_limits])

@@ -41,7 +41,7 @@ import numpy as np
 from ..errors import InfeasibleDesignError, InvalidInputError, SolverError
 from .geometry import InchwormGeometry
 from ..solvers import SolverInfo
-from .solve import run
+from .solve import check_starts, run
 from .stances import CONVEX_CORNER, Stance
 
 log = logging.getLogger(__name__)
@@ -243,6 +243,7 @@ def solve_convex_corner(
     """
     g = geometry or InchwormGeometry.paper()
     L = g.block_side
+    check_starts(starts, seed)
     if unknown not in UNKNOWNS:
         raise InvalidInputError(f"cannot solve for {unknown!r}; choose one of {', '.join(UNKNOWNS)}")
     if unknown == "foot_thickness" and assumptions.a_datum != "plate":
