@@ -6,14 +6,22 @@ Spec text for the CLI, comma-separated, any subset::
     loss=0.05         each block-to-block message is lost with this probability (resent until confirmed)
     robot=1@600       robot 1 stops at t = 600 s (repeatable)
     block=3:4:0@900   the block at cell (3, 4, 0) goes offline at t = 900 s (repeatable)
+
+Parsing refuses probabilities outside [0, 1), times that are not finite and
+>= 0, negative robot ids and cells below the floor (z < -1); `Faults.check`
+refuses robots and blocks the run does not have.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..errors import InvalidInputError
-from ..lattice import Cell
+from ..lattice import MAX_COORDINATE, Cell
+
+MAX_SPEC_CHARS = 10_000
+"""Longest fault spec read."""
 
 PAPER_CARRY_STEP_FAILURE = 0.2
 """Steps carrying a block succeeded 8 times in 10 (paper §V-B, "Inching precision test")."""
@@ -29,16 +37,47 @@ class Faults:
     block_offline: tuple[tuple[Cell, float], ...] = ()
 
     def __post_init__(self) -> None:
-        if not 0 <= self.step_failure < 1 or not 0 <= self.message_loss < 1:
-            raise InvalidInputError("fault probabilities must be in [0, 1)")
-        if any(t < 0 for _, t in self.robot_stops + self.block_offline):
-            raise InvalidInputError("fault times must be >= 0 s")
+        for name, p in (("step", self.step_failure), ("loss", self.message_loss)):
+            if not 0 <= p < 1:  # also refuses nan; 1 would repeat a step or a message forever
+                raise InvalidInputError(f"fault {name}={p!r}: a probability must be in [0, 1) (at 1 every "
+                                        f"{'step' if name == 'step' else 'message'} would fail, forever)")
+        for what, t in [(f"robot={r}", t) for r, t in self.robot_stops] + \
+                       [(f"block={':'.join(map(str, c))}", t) for c, t in self.block_offline]:
+            if not (math.isfinite(t) and t >= 0):
+                raise InvalidInputError(f"fault {what}@{t!r}: the time must be a finite number of seconds >= 0")
+        for r, _ in self.robot_stops:
+            if r < 0:
+                raise InvalidInputError(f"fault robot={r}: robot ids are 0, 1, ...")
+        for c, _ in self.block_offline:
+            if c[2] < -1 or any(abs(v) > MAX_COORDINATE for v in c):
+                raise InvalidInputError(f"fault block={':'.join(map(str, c))}: no block can be there "
+                                        f"(z >= -1, the floor's blocks; coordinates within +-{MAX_COORDINATE:,})")
+
+    def check(self, structure, robots: int, floor=None) -> Faults:
+        """Refuse faults naming a robot or a block the run does not have; call before simulating.
+
+        Blocks are the structure's cells and the floor's smart blocks (z = -1)
+        under ``floor``, the site's floor columns (x, y); without ``floor`` any
+        z = -1 cell counts as floor.
+        """
+        for r, _ in self.robot_stops:
+            if not 0 <= r < robots:
+                raise InvalidInputError(f"fault robot={r}: there are {robots} robot(s), ids 0 to {robots - 1}")
+        columns = None if floor is None else {tuple(c) for c in floor}
+        for c, _ in self.block_offline:
+            on_floor = c[2] == -1 and (columns is None or (c[0], c[1]) in columns)
+            if not on_floor and tuple(c) not in structure:
+                raise InvalidInputError(f"fault block={':'.join(map(str, c))}: neither the structure nor the "
+                                        f"floor has a block there")
+        return self
 
     @classmethod
     def parse(cls, text: str | None) -> Faults:
         """Read a spec such as ``step=0.2,loss=0.01,robot=1@600,block=3:4:0@900`` (see the module)."""
         if not text:
             return cls()
+        if len(text) > MAX_SPEC_CHARS:
+            raise InvalidInputError(f"fault spec is longer than {MAX_SPEC_CHARS:,} characters")
         step = loss = 0.0
         robots: list = []
         blocks: list = []
