@@ -23,6 +23,7 @@ import math
 import os
 import struct
 import tempfile
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -106,7 +107,7 @@ def check_output_folder(path: str | os.PathLike, what: str = "output folder") ->
     target = Path(path)
     kind = _kind(target, what)
     if kind not in (None, "dir"):
-        raise InvalidInputError(f"{what} {target} is a file, not a folder")
+        raise InvalidInputError(f"{what} {target} is a file; give a folder")
     _check_folder_chain(target, target, what)
     return target
 
@@ -219,7 +220,7 @@ def parse_json_bytes(data: bytes, what: str = "JSON") -> object:
     except ValueError as exc:
         if "integer string conversion" in str(exc):
             raise InvalidInputError(f"{what} holds an integer of more than 4,300 digits") from None
-        raise InvalidInputError(f"invalid JSON ({_short(str(exc), 160)})") from None
+        raise InvalidInputError(f"invalid JSON in {what} ({_short(str(exc), 160)})") from None
 
 
 # ---- dispatch ---------------------------------------------------------------
@@ -372,8 +373,8 @@ def structure_from_json(doc: object) -> Structure:
 
 def read_json(path: str | os.PathLike) -> Structure:
     """Read our JSON structure format (at most `MAX_JSON_BYTES`)."""
-    return structure_from_json(parse_json_bytes(read_bounded(path, MAX_JSON_BYTES, "JSON structure"),
-                                                "JSON structure"))
+    what = "the structure file"
+    return structure_from_json(parse_json_bytes(read_bounded(path, MAX_JSON_BYTES, what), what))
 
 
 def write_json(structure: Structure, path: str | os.PathLike, name: str | None = None) -> None:
@@ -402,7 +403,9 @@ def read_vox(path: str | os.PathLike) -> Structure:
         cid, content, children = struct.unpack_from("<4sii", data, pos)
         body = pos + 12
         name = cid.decode("latin-1")
-        if content < 0 or children < 0 or body + content + children > len(data):
+        if content < 0 or children < 0:
+            raise InvalidStructureError(f"chunk {name!r} at byte {pos} has a negative size ({content}, {children})")
+        if body + content + children > len(data):
             raise InvalidStructureError(f"truncated chunk {name!r} at byte {pos}: its sizes "
                                         f"({content}, {children}) run past the end of the file")
         if cid == b"MAIN":
@@ -454,15 +457,20 @@ def read_mesh(path: str | os.PathLike, *, pitch: float = 1.0, up_axis: int = 2) 
     lower bounding-box corner. Inside tests use trimesh with Embree, one
     layer of centres at a time; at most `MAX_MESH_CELLS` centres.
     """
+    _check_pitch(pitch)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):  # broken geometry warns on stderr; we say why
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _voxelize(path, pitch, up_axis)
+
+
+def _voxelize(path: str | os.PathLike, pitch: float, up_axis: int) -> Structure:
     import trimesh
 
-    _check_pitch(pitch)
     size = os.stat(path).st_size
     if size > MAX_MESH_BYTES:
         raise InvalidStructureError(f"mesh file is larger than the limit of {MAX_MESH_BYTES // 2**20} MiB")
     try:
-        with np.errstate(all="ignore"):
-            mesh = trimesh.load(Path(path), force="mesh")
+        mesh = trimesh.load(Path(path), force="mesh")
     except Exception as exc:  # trimesh raises many types for malformed files
         raise InvalidStructureError(f"cannot read mesh ({_short(str(exc), 120)})") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
@@ -470,8 +478,7 @@ def read_mesh(path: str | os.PathLike, *, pitch: float = 1.0, up_axis: int = 2) 
     lo, hi = mesh.bounds
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
         raise InvalidStructureError("mesh has vertices that are not finite numbers")
-    with np.errstate(over="ignore"):
-        extent = (hi - lo) / pitch
+    extent = (hi - lo) / pitch
     if not np.all(np.isfinite(extent)) or float(np.prod(np.maximum(extent, 1.0))) > 2 * MAX_MESH_CELLS:
         raise InvalidStructureError(
             f"pitch {pitch:g} gives a grid of about {' x '.join(f'{e:.3g}' for e in extent)} cells, "
