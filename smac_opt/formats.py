@@ -4,7 +4,13 @@
 name (see `smac_opt.structures`) or a file path and always returns a
 `Structure` or raises `InvalidStructureError` / `UnknownNameError` naming the
 problem. Writers go through `atomic_write`, so a failed write never leaves a
-half-written file.
+half-written file (nor a folder made for it).
+
+Readers trust nothing in a file: sizes are bounded before anything is
+allocated (`MAX_JSON_BYTES`, `MAX_VOX_BYTES`, `MAX_MESH_BYTES`, a .npy's
+header against `lattice.MAX_CELLS` and the bytes present), walks only move
+forward (`MAX_VOX_CHUNKS`), numbers must be finite and coordinates within
+`lattice.MAX_COORDINATE`. Every malformed file is one `InvalidStructureError`.
 
 JSON format (``.json``), z up, cells in lattice units::
 
@@ -47,7 +53,7 @@ MAX_VOX_CHUNKS = 65_536
 MAX_MESH_BYTES = 256 * 2**20
 """Largest STL/OBJ file read."""
 MAX_MESH_CELLS = 10**7
-"""Most cell centres tested against a mesh (the inside test costs about 1 s per million)."""
+"""Most cell centres tested against a mesh (the inside test takes about 2 s per million)."""
 NAME_MAX = 255
 """Longest file name (bytes) on the file systems we write to."""
 PATH_MAX = 4096
@@ -205,7 +211,7 @@ def read_bounded(path: str | os.PathLike, limit: int, what: str = "file") -> byt
 def parse_json_bytes(data: bytes, what: str = "JSON") -> object:
     """Strict JSON from bytes: UTF-8, no NaN/Infinity, a clear error for deep nesting or huge numbers."""
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")  # a byte-order mark from a Windows editor is fine
     except UnicodeDecodeError as exc:
         raise InvalidInputError(f"{what} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})"
                                 ) from None

@@ -264,8 +264,9 @@ STUDY = ("study", "scalability", "cube", "--out", "st")
 def bad_arguments() -> list[Case]:
     """Argument lists every command must refuse with one line (exit 2) or as infeasible (exit 1)."""
     files = [case("check", f"{{in}}/{name}") for name in MALFORMED if not name.startswith("cat-")
-             and name not in ("far-apart.json", "big-box.stl")]
+             and name not in ("far-apart.json", "big-box.stl", "bom.json")]
     files += [case("check", "{in}/far-apart.json", code=0, why="a sparse structure within the limits is fine"),
+              case("check", "{in}/bom.json", code=0, why="a byte-order mark is allowed"),
               case("check", "{in}/big-box.stl", why="a grid over the mesh limit")]
     catalogs = [case("size-motor", "--starts", "1", "--catalog", f"{{in}}/{name}") for name in MALFORMED
                 if name.startswith("cat-")] + [case("size-motor", "--catalog", "{in}/regular/motors.json"),
@@ -543,6 +544,34 @@ def test_malformed_input_gives_its_exit_code_in_one_line_and_writes_nothing(corp
 def test_an_option_given_a_nasty_value_exits_0_1_or_2_cleanly(corpus, tmp_path, c):
     wrong = run_case(c.argv(corpus), c.codes, tmp_path)
     assert not wrong, wrong
+
+
+@pytest.mark.parametrize("name", [n for n in MALFORMED if not n.startswith("cat-")
+                                  and n not in ("far-apart.json", "bom.json")])
+def test_the_library_refuses_each_malformed_file_with_invalid_structure_error(corpus, name):
+    from smac_opt.errors import InvalidStructureError
+    from smac_opt.formats import read_structure
+
+    with pytest.raises(InvalidStructureError, match=name.replace(".", r"\.")):
+        read_structure(corpus / name)
+
+
+def test_fault_specs_name_only_robots_and_blocks_the_run_has():
+    from smac_opt import structures
+    from smac_opt.errors import InvalidInputError
+    from smac_opt.sim.faults import Faults
+
+    stairs = structures.stairs()
+    ok = Faults.parse("robot=1@600,block=0:0:0@5,block=0:0:-1@9").check(stairs, robots=2, floor=[(0, 0)])
+    assert ok.robot_stops == ((1, 600.0),)
+    for spec, robots, why in (("robot=2@5", 2, "ids 0 to 1"), ("block=100:100:100@5", 1, "no"),
+                              ("block=9:9:-1@5", 1, "neither")):
+        with pytest.raises(InvalidInputError, match=why):
+            Faults.parse(spec).check(stairs, robots, floor=[(0, 0)])
+    for spec in ("step=nan", "step=1", "loss=1.5", "robot=0@nan", "robot=0@inf", "block=0:0:0@1e400",
+                 "robot=-1@5", "block=0:0:-2@5", "block=0:0:99999999@5"):
+        with pytest.raises(InvalidInputError):
+            Faults.parse(spec)
 
 
 def test_failed_writes_leave_no_folders_behind(tmp_path):
