@@ -323,7 +323,7 @@ def read_npy(path: str | os.PathLike, *, up_axis: int = 2) -> Structure:
         if any(n < 0 for n in shape):
             raise InvalidStructureError(f"negative dimension in shape {shape}")
         n = int(np.prod(shape, dtype=object))
-        if n > MAX_CELLS:
+        if n > MAX_CELLS or max(shape) > MAX_CELLS:  # (0, 2**63, 1) holds no cells but no array has it
             raise InvalidStructureError(
                 f"grid of {' x '.join(map(str, shape))} cells exceeds the limit of {MAX_CELLS:,}")
         if dtype.hasobject:

@@ -146,6 +146,7 @@ MALFORMED: dict[str, bytes] = {
     "nokeys.npy": npy_file("{'descr': '|b1'}"),
     "huge-shape.npy": npy_file("{'descr': '|b1', 'fortran_order': False, 'shape': (99999999999999999999, 9, 9), }"),
     "overflow-shape.npy": npy_file("{'descr': '|b1', 'fortran_order': False, 'shape': (2**64, 2**64, 2**64), }"),
+    "zero-by-huge.npy": npy_file("{'descr': '|b1', 'fortran_order': False, 'shape': (0, 9223372036854775808, 3), }"),
     "negative-shape.npy": npy_file("{'descr': '|b1', 'fortran_order': False, 'shape': (-1, 2, 2), }"),
     "float-shape.npy": npy_file("{'descr': '|b1', 'fortran_order': False, 'shape': (2.5, 2, 2), }"),
     "object.npy": npy_file("{'descr': '|O', 'fortran_order': False, 'shape': (1, 1, 1), }", b"\x80\x04N."),
