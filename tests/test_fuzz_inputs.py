@@ -72,7 +72,10 @@ def judge(result, codes: frozenset[int], new_files: set[str]) -> list[str]:
         usage = result.exit_code == 2 and "Usage:" in result.stderr  # Typer's panel for a malformed option
         if not usage and not (len(lines) == 1 and lines[0].startswith("smac: error: ")):
             wrong.append(f"{len(lines)} error lines: {result.stderr[:200]!r}")
-    if result.exit_code != 0 and new_files:
+    # A refused command leaves nothing behind. Exit 1 with no error line is a run that did not complete;
+    # its outputs are whole and documented (a study writes its CSV and figures either way).
+    refused = result.exit_code not in (0, 1) or "smac: error:" in result.stderr
+    if refused and new_files:
         wrong.append(f"partial output: {sorted(new_files)}")
     return wrong
 
@@ -541,7 +544,11 @@ def test_malformed_input_gives_its_exit_code_in_one_line_and_writes_nothing(corp
     assert not wrong, f"{c.why}: {wrong}" if c.why else wrong
 
 
-@pytest.mark.parametrize("c", argument_cases()[::9], ids=lambda c: " ".join(c.args)[:70])
+QUICK_ARGUMENTS = [c for c in argument_cases() if c.args[0] not in ("study", "simulate")][::7]
+"""A sample without the options whose valid values start whole simulations (the benchmark runs those)."""
+
+
+@pytest.mark.parametrize("c", QUICK_ARGUMENTS, ids=lambda c: " ".join(c.args)[:70])
 def test_an_option_given_a_nasty_value_exits_0_1_or_2_cleanly(corpus, tmp_path, c):
     wrong = run_case(c.argv(corpus), c.codes, tmp_path)
     assert not wrong, wrong
