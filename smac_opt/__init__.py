@@ -8,6 +8,7 @@ pulls in its solvers).
 from . import structures
 from .errors import (
     InfeasibleDesignError,
+    InfeasiblePlanError,
     InvalidInputError,
     InvalidStructureError,
     NoPathError,
@@ -32,6 +33,7 @@ _LAZY = {
     "Navigator": "navigation", "FaceStar": "navigation", "FaceGraph": "navigation",
     "plan_construction": "planning", "ConstructionPlan": "planning",
     "Site": "site", "simulate": "sim", "SimConfig": "sim", "Faults": "sim", "SimResult": "sim",
+    "replay": "sim", "ReplayReport": "sim",
 }
 
 
@@ -51,5 +53,5 @@ __all__ = [
     "is_achievable", "require_achievable", "unsupported_cells", "SolverInfo",
     *_LAZY,
     "SmacError", "InvalidInputError", "InvalidStructureError", "UnitError", "UnknownNameError",
-    "UnachievableStructureError", "InfeasibleDesignError", "NoPathError", "SolverError",
+    "UnachievableStructureError", "InfeasibleDesignError", "InfeasiblePlanError", "NoPathError", "SolverError",
 ]

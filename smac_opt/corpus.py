@@ -3,7 +3,7 @@
 `random_structure` draws one structure of a named kind from a numpy
 `Generator`; `corpus` draws ``n`` of them, kinds in turn. Every structure
 rests on the floor with its bounding box's low corner at the origin, is
-non-empty, and is achievable by the bottom-up builder (DESIGN §6; paper
+non-empty, and is achievable by the bottom-up builder (paper
 §IV-A, "Achievable structures"): each 4-connected component of a layer
 touches a buildable cell of the layer below. A draw that is not (only a
 city's skybridge can float) is repaired deterministically: its unsupported

@@ -60,3 +60,14 @@ class NoPathError(SmacError):
 
 class SolverError(SmacError):
     """A numerical solver failed or did not converge; its values are not used."""
+
+
+class InfeasiblePlanError(SmacError):
+    """A plan step the real robot cannot carry out (no stance grips the block, no walk reaches it).
+
+    Raised at plan time, before anything is simulated; ``cells`` names the blocks concerned.
+    """
+
+    def __init__(self, message: str, cells: Sequence[tuple[int, int, int]] = ()):
+        self.cells = tuple(cells)
+        super().__init__(message)

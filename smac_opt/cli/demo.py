@@ -23,6 +23,9 @@ def demo(out: Annotated[Path, typer.Option("--out", help="Folder for figures.")]
     from ..viz import plot_navigation, plot_plan, plot_run, plot_structure, save_figure
     from .simulate import robots_table, run_simulation
 
+    from .output import check_folder_path
+
+    check_folder_path(out, "--out")
     console.print("[bold]smac demo[/bold]: design -> kinematics -> navigation -> planning -> simulation\n")
     geometry = InchwormGeometry.paper()
     loop = solve_convex_corner(geometry, 0.25 * geometry.block_side)
@@ -47,10 +50,16 @@ def demo(out: Annotated[Path, typer.Option("--out", help="Folder for figures.")]
     written.append(save_figure(plot_plan(plan), out / "pyramid_plan.png"))
     nav = Navigator(pyramid, geometry).navigate(Face((-1, -1, -1), Direction.PZ), Face((4, 4, 4), Direction.PZ))
     console.print(f"[bold]navigate[/bold]: floor -> summit in {nav.path.inching} steps, {nav.total_time_s:.0f} s "
-                  f"({nav.motion_time_s:.0f} s of OMPL motions + 30 s gripper per step), peak torque "
+                  f"({nav.motion_time_s:.0f} s of OMPL motions + 20 s engage per step + 10 s disengage per docked foot), "
+                  f"peak torque "
                   f"{to_kgcm(max(nav.peak_torque)):.2f} kg-cm")
     written.append(save_figure(plot_navigation(pyramid, nav, geometry), out / "pyramid_climb.png"))
+    from ..sim import replay
+
     console.print()
     console.print(robots_table(result))
+    report = replay(result.events)
+    console.print(f"replay of the event log alone: {'clean' if report.ok else report.first()} "
+                  f"({report.placed}/{report.required} blocks placed, {report.steps} steps re-checked)")
     written.append(save_figure(plot_run(result, title="pyramid, 4 robots (paper §V)"), out / "pyramid_run.png"))
     console.print("\nwrote " + ", ".join(str(p) for p in written))

@@ -11,29 +11,52 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from ..errors import InvalidInputError
 from ..formats import atomic_write, load_structure
 from ..units import parse_quantity
 from . import app
-from .output import console, emit_json
+from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
 from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
+
+MAX_ROBOTS = 256
+
+
+LINKS = {"paper": "paper", "smac-code": "smac_code"}
+"""Robot geometries by name: the paper's links (B = C = 1.506 L) or the SMAC authors' code (2.143 L)."""
+
+
+def geometry_named(name: str):
+    from ..design import InchwormGeometry
+    from ..errors import UnknownNameError
+
+    if name not in LINKS:
+        raise UnknownNameError(f"unknown --links {name!r}; choose one of {', '.join(LINKS)}")
+    return getattr(InchwormGeometry, LINKS[name])()
 
 
 def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str, faults: str | None,
-                   show_progress: bool, feed_interval_s: float = 0.0):
-    """Plan and simulate; returns (plan, result). Shared by `smac simulate` and `smac demo`."""
+                   show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper"):
+    """Plan (every task checked with the real kinematics, or refused) and simulate; returns
+    (plan, result). Every option is checked before the plan is made. Shared by `smac simulate`
+    and `smac demo`."""
     from ..planning import plan_construction
+    from ..planning.claims import CLAIM_RULES
     from ..sim import Faults, SimConfig, simulate
     from ..site import Site
 
-    fault_spec = Faults.parse(faults)
+    geometry = geometry_named(links)
     config = SimConfig(timing=timing, seed=seed, feed_interval_s=feed_interval_s)
-    plan = plan_construction(structure, site=Site.default(structure, robots, seed=seed), claim=claim)
-    if not show_progress:
-        return plan, simulate(plan, config=config, faults=fault_spec)
-    columns = (TextColumn("placing blocks"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=True) as bar:
-        task = bar.add_task("simulate", total=len(structure))
-        result = simulate(plan, config=config, faults=fault_spec,
+    if claim not in CLAIM_RULES:
+        raise InvalidInputError(f"unknown claim rule {claim!r}; expected one of {', '.join(CLAIM_RULES)}")
+    site = Site.default(structure, robots, seed=seed)
+    fault_spec = Faults.parse(faults).check(structure, robots, floor=site.floor.columns())
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=True, disable=not show_progress) as bar:
+        bar.add_task("planning (every grip and walk checked)", total=None)
+        plan = plan_construction(structure, site=site, claim=claim, geometry=geometry)
+        bar.update(bar.task_ids[0], visible=False)
+        task = bar.add_task("placing blocks", total=len(structure))
+        result = simulate(plan, geometry, config=config, faults=fault_spec,
                           progress=lambda placed, required: bar.update(task, completed=placed, total=required))
     return plan, result
 
@@ -55,7 +78,7 @@ def robots_table(result) -> Table:
 def simulate_cmd(
     structure: StructureArg,
     robots: Annotated[int, typer.Option("--robots", help="Number of inchworm robots.")],
-    seed: Annotated[int, typer.Option("--seed", help="Seed of robot starts, faults and motion planning.")] = 0,
+    seed: Annotated[int, seed_option("Seed of robot starts, faults and motion planning.")] = 0,
     claim: Annotated[str, typer.Option("--claim", help="auction (paper) or optimal.")] = "auction",
     timing: Annotated[str, typer.Option(
         "--timing", help="paper: 40 s per step; ompl: planned motions + 20 s engage + 10 s disengage.")] = "paper",
@@ -65,18 +88,29 @@ def simulate_cmd(
         "--feed-interval", help="Time between the operator's blocks at a feed (e.g. 30s; 0: at once).")] = "0s",
     out: Annotated[Optional[Path], typer.Option("--out", help="Folder for summary.json, events.jsonl, run.png.")
                    ] = None,
+    links: Annotated[str, typer.Option(
+        "--links", help="Robot links: paper (B = C = 1.506 L) or smac-code (2.143 L, the SMAC authors' robot).")
+                     ] = "paper",
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary JSON.")] = False,
 ) -> None:
-    """Build STRUCTURE in simulation with N robots; exit 1 if the build does not complete."""
+    """Build STRUCTURE in simulation with N robots. Exit 1 if the plan is refused (a block the robot
+    cannot grip or carry there, named) or the build does not complete (the first broken rule, named)."""
+    from ..sim import replay
+
+    check_count(robots, "--robots", 1, MAX_ROBOTS)
+    check_folder_path(out, "--out")
+    interval = check_number(parse_quantity(feed_interval, "time", default_unit="s"), "--feed-interval",
+                            low=0.0, high=1e7, unit="s")
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     show = not json_out and sys.stdout.isatty()
     plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
-                                  show_progress=show,
-                                  feed_interval_s=parse_quantity(feed_interval, "time", default_unit="s"))
+                                  show_progress=show, feed_interval_s=interval, links=links)
+    report = replay(result.events)
     summary = {"structure": structure_name(structure), "robots_count": robots, "seed": seed, "claim": claim,
-               "timing": timing, **result.to_dict()}
+               "timing": timing, "links": links, **result.to_dict(),
+               "replay": {"ok": report.ok, "first_violation": report.first()}}
     if out is not None:
         from ..viz import plot_run, save_figure
 
@@ -90,6 +124,7 @@ def simulate_cmd(
         console.print(robots_table(result))
         if result.failure:
             console.print(f"[red]{result.failure}[/red]")
+        console.print("replay of the event log: " + ("clean" if report.ok else f"[red]{report.first()}[/red]"))
         if out is not None:
             console.print(f"wrote {out / 'summary.json'}, {out / 'events.jsonl'}, {out / 'run.png'}")
     if not result.success:

@@ -93,6 +93,8 @@ class FaceGraph:
 
     def without_block(self, cell: Cell) -> FaceGraph:
         """The graph after removing the block at ``cell``."""
+        if self.structure is not None and len(self.structure) == 1 and cell in self.structure:
+            return FaceGraph(None, self.floor)
         structure = self.structure.remove(cell)
         faces = {f for f in self._faces if f.cell != cell}
         for d in DIRECTIONS:

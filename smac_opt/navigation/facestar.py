@@ -23,6 +23,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import logging
+import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -112,8 +113,8 @@ class FaceStar:
         expansions on long climbs, a cost at most ``weight`` times the optimum. Raises
         `NoPathError` with the reason.
         """
-        if not weight >= 1.0:
-            raise InvalidInputError(f"weight must be >= 1 (1: optimal paths), got {weight!r}")
+        if not (weight >= 1.0 and math.isfinite(weight)):
+            raise InvalidInputError(f"weight must be a finite number >= 1 (1: optimal paths), got {weight!r}")
         g = self.graph
         g.require(start, "start")
         g.require(goal, "goal")

@@ -1,36 +1,62 @@
-"""`TaskBuilder`: turns claims, routes and placement orders into a valid task sequence.
+"""`TaskBuilder`: turns claims, routes and placement orders into a task sequence the robot can do.
 
-It keeps a `BuildState` and emits `Task` records in execution order:
-dispersal moves at the start of a round, then per block the ferry legs
-(pick at the feed, hand-offs between staffed divisions, the build
-placement), moving any robot off a column before a block is set on it.
-Every emitted task is applied to the state, whose checks make an invalid
-step (unsupported block, covered or shared face) an error at once.
+It keeps a `BuildState` (the plan's physical rules: support, covered and
+shared faces) and a `Worksite` (the same blocks for the real kinematics) and
+emits `Task` records in execution order: dispersal moves at the start of a
+round, then per block the ferry legs (pick at the feed, hand-offs between
+staffed divisions, the build placement), moving any robot off a column
+before a block is set on it.
+
+Plan-time feasibility: every stance is chosen among the ranked candidates of
+`StanceChooser` as the first one from which the robot can really grip the
+block (IK and collision for the grip the attachment needs) *and* that it can
+walk to with Face* (carrying the block where it carries one). When a
+carrying robot cannot get the block to any stance that places it, the block
+is relayed: the robot leaves it on a free terrace within reach of a placing
+stance, walks there empty (which climbs where carrying cannot), and picks it
+up again. A block that no candidate, hand-off or relay can place raises
+`InfeasiblePlanError` naming the cell and the reasons, at plan time.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping, Sequence
+from collections import Counter
+from collections.abc import Collection, Iterable, Mapping, Sequence
 
-from ..lattice import Cell, Face
+from ..design.geometry import InchwormGeometry
+from ..errors import InfeasiblePlanError, NoPathError
+from ..kinematics.docking import Foot
+from ..lattice import Cell, Direction, Face
+from ..navigation.navigator import Navigation
+from ..navigation.worksite import Worksite, top_face
+from ..site import Column, Site
 from .ferry import FerryNetwork
 from .placement import StanceChooser
 from .reach import PlacementReach
-from ..site import Column, Site
 from .state import BuildState
 from .tasks import Task
+
+WALK_TRIES = 4
+"""Candidate stances whose grip passes that are tried with Face* before giving up on a block."""
+RELAY_TRIES = 24
+"""Face* walks a relay search may spend before the block is refused."""
 
 
 class TaskBuilder:
     """Emits tasks for one plan; ``begin_layer`` and ``begin_round`` set the context."""
 
-    def __init__(self, site: Site, reach: PlacementReach, blueprint: Collection[Cell]):
+    def __init__(self, site: Site, reach: PlacementReach, blueprint: Collection[Cell],
+                 geometry: InchwormGeometry | None = None, *, seed: int = 0):
         self.site = site
         self.state = BuildState(site, blueprint)
         self.stances = StanceChooser(self.state, reach)
+        self.work = Worksite(site.floor, geometry, seed=seed)
+        self.feet: dict[int, Foot] = {r: Foot.ONE for r in range(site.robots)}   # the anchored foot
+        self.holding: dict[int, int] = {}                     # robot -> block in its gripper
         self.tasks: list[Task] = []
         self.blocks = 0
         self.layer = 0
+        self.relays = 0
         self.remaining: set[Cell] = set()
         self.claim: dict[int, int] = {}                       # robot -> division id (this round)
         self.homes: dict[int, tuple[frozenset[Cell], Cell]] = {}   # division id -> (cells, centre)
@@ -47,28 +73,74 @@ class TaskBuilder:
         self.homes = dict(homes)
         self.pivots = {(c[0], c[1]) for _, c in self.homes.values()}
 
-    # ---- primitives ----------------------------------------------------------
-    def _choose(self, robot: int, target: Cell, avoid: Collection[Column] = (), park: bool = False
-                ) -> tuple[Face, bool]:
+    # ---- feasibility ---------------------------------------------------------
+    def _ranked(self, robot: int, target: Cell, avoid: Collection[Column] = ()) -> list[Face]:
         home = self.homes.get(self.claim.get(robot, -1))
         cells, centre = home if home is not None else (frozenset(), None)
-        return self.stances.choose(robot, target, home=cells, home_centre=centre,
-                                   remaining=self.remaining, avoid=avoid, park=park)
+        return self.stances.ranked(robot, target, home=cells, home_centre=centre, remaining=self.remaining,
+                                   avoid=avoid)
 
-    def _emit(self, robot: int, kind: str, purpose: str, stance: Face, *, cell: Cell | None = None,
-              attach: Face | None = None, block: int | None = None, in_reach: bool = True) -> None:
-        prev = self.state.stance[robot].cell
-        travel = sum(abs(a - b) for a, b in zip(prev, stance.cell))
+    def _walk(self, robot: int, stance: Face) -> Navigation | str:
+        """Face* for ``robot`` from where it stands to ``stance`` (other robots' stances blocked).
+        A robot waits and works on its anchored foot alone, so every walk starts with a free foot."""
+        others = [f for r, f in self.state.stance.items() if r != robot]
+        try:
+            foot = self.feet[robot]
+            return self.work.walk(self.state.stance[robot], stance, start_foot=foot, occupied=others,
+                                  carry_foot=foot.other if robot in self.holding else None)
+        except NoPathError as exc:
+            return f"walk: {_short(exc)}"
+
+    def _reach(self, robot: int, candidates: Iterable[Face], grip: Face | None, holding: bool,
+               reasons: Counter, tries: int = WALK_TRIES) -> tuple[Face, Navigation | None] | None:
+        """The first candidate stance that grips ``grip`` (if any) and that ``robot`` can walk to."""
+        current = self.state.stance[robot]
+        for stance in candidates:
+            if grip is not None:
+                why = self.work.grip(stance, grip, holding=holding)
+                if why is not None:
+                    reasons[f"grip: {why}"] += 1
+                    continue
+            if stance == current:
+                return stance, None
+            nav = self._walk(robot, stance)
+            if isinstance(nav, str):
+                reasons[nav] += 1
+                tries -= 1
+                if tries <= 0:
+                    return None
+                continue
+            return stance, nav
+        return None
+
+    # ---- primitives ----------------------------------------------------------
+    def _emit(self, robot: int, kind: str, purpose: str, stance: Face, nav: Navigation | None, *,
+              cell: Cell | None = None, attach: Face | None = None, block: int | None = None) -> None:
+        if nav is not None and nav.path.steps:
+            self.feet[robot] = nav.path.steps[-1].moving_foot
         self.state.move(robot, stance)
+        travel = 0 if nav is None else nav.path.inching
         self.tasks.append(Task(len(self.tasks), robot, kind, purpose, stance, cell, attach, block,
-                               self.layer, self.claim.get(robot), travel, in_reach))
+                               self.layer, self.claim.get(robot), travel))
 
     def move_toward(self, robot: int, target: Cell, purpose: str, avoid: Collection[Column] = (),
                     park: bool = False) -> None:
-        """Re-anchor ``robot`` where it can handle ``target`` (no task when it already can)."""
-        stance, ok = self._choose(robot, target, avoid, park)
+        """Re-anchor ``robot`` where it can work on ``target`` (no task when it already can, or when
+        no such stance can be walked to: its next pick or place then finds its own)."""
+        if park:
+            candidates = self.stances.nearest(robot, target, avoid=avoid, remaining=self.remaining, park=True)
+        else:
+            candidates = [f for f in self._ranked(robot, target, avoid)]
+        found = self._reach(robot, candidates, None, False, Counter(), tries=WALK_TRIES)
+        if found is None:
+            col = self._column(robot)
+            if col in avoid:
+                raise InfeasiblePlanError(f"robot {robot} cannot step off column {col[0]},{col[1]} before "
+                                          f"{list(target)} is built there: no free face it can walk to", [target])
+            return
+        stance, nav = found
         if stance != self.state.stance[robot]:
-            self._emit(robot, "move", purpose, stance, in_reach=ok)
+            self._emit(robot, "move", purpose, stance, nav)
 
     def park(self, robot: int) -> None:
         """An idle robot leaves any face that will be built on, for the nearest one that never will."""
@@ -84,31 +156,103 @@ class TaskBuilder:
         """Step aside every robot standing on ``column`` before a block is set there."""
         for r in self.state.standing_on(column):
             home = self.homes.get(self.claim.get(r, -1))
-            if home is None:
-                self.move_toward(r, (column[0], column[1], self.state.height(column)), "step-aside",
-                                 avoid={column}, park=True)
-            else:
-                self.move_toward(r, home[1], "step-aside", avoid={column})
+            target = (column[0], column[1], self.state.height(column)) if home is None else home[1]
+            self.move_toward(r, target, "step-aside", avoid={column}, park=home is None)
 
-    def pick(self, robot: int, cell: Cell, purpose: str, block: int) -> None:
-        stance, ok = self._choose(robot, cell)
-        self._emit(robot, "pick", purpose, stance, cell=cell, block=block, in_reach=ok)
+    def _pick_stance(self, robot: int, cell: Cell, reasons: Counter) -> tuple[Face, Navigation | None] | None:
+        return self._reach(robot, self._ranked(robot, cell), top_face(cell), False, reasons)
+
+    def _place_stance(self, robot: int, cell: Cell, attach: Face, reasons: Counter
+                      ) -> tuple[Face, Navigation | None] | None:
+        return self._reach(robot, self._ranked(robot, cell), attach, True, reasons)
+
+    def pick(self, robot: int, cell: Cell, purpose: str, block: int,
+             found: tuple[Face, Navigation | None] | None = None) -> None:
+        reasons: Counter = Counter()
+        found = found or self._pick_stance(robot, cell, reasons)
+        if found is None:
+            raise InfeasiblePlanError(f"block {block} at {list(cell)}: robot {robot} has no stance to pick it "
+                                      f"up from ({_reasons(reasons)})", [cell])
+        self._emit(robot, "pick", purpose, found[0], found[1], cell=cell, block=block)
         self.state.take(cell)
+        self.work.take(cell)
+        self.holding[robot] = block
 
-    def place(self, robot: int, cell: Cell, purpose: str, block: int) -> None:
+    def place(self, robot: int, cell: Cell, purpose: str, block: int,
+              found: tuple[Face, Navigation | None] | None = None) -> None:
+        """Set ``robot``'s block into ``cell`` (relayed over a terrace if it cannot be carried there)."""
         self._clear_column((cell[0], cell[1]))
         attach = self.state.attach_face(cell)
         if attach is None:
             raise RuntimeError(f"planner bug: block {block} at {cell} would be unsupported")
-        stance, ok = self._choose(robot, cell)
-        self._emit(robot, "place", purpose, stance, cell=cell, attach=attach, block=block, in_reach=ok)
+        reasons: Counter = Counter()
+        found = found or self._place_stance(robot, cell, attach, reasons)
+        if found is None:
+            found = self._relay(robot, cell, attach, block, reasons)
+        self._emit(robot, "place", purpose, found[0], found[1], cell=cell, attach=attach, block=block)
         self.state.put(cell, attach, loose=purpose == "handoff", block=block)
+        self.work.add(cell, loose=purpose == "handoff", block=block)
+        del self.holding[robot]
         if purpose == "build":
             self.remaining.discard(cell)
 
+    def _relay(self, robot: int, cell: Cell, attach: Face, block: int, reasons: Counter
+               ) -> tuple[Face, Navigation | None]:
+        """Carry the block to a free terrace cell X, leave it there, walk empty to a stance S that
+        both picks X and places ``cell``, pick it up again; returns S (the caller places from it)."""
+        budget = [RELAY_TRIES]
+        failure: Counter = Counter()
+        for stance in self._ranked(robot, cell):
+            if self.work.grip(stance, attach, holding=True) is not None:
+                continue
+            for x in self._terraces(robot, stance, cell):
+                if self.work.grip(stance, top_face(x), holding=False) is not None:
+                    continue
+                drop = self._reach(robot, self._ranked(robot, x, avoid={(cell[0], cell[1])}),
+                                   top_face((x[0], x[1], x[2] - 1)), True, failure, tries=2)
+                budget[0] -= 2 if drop is None else 1
+                if drop is not None:
+                    self._emit(robot, "place", "handoff", drop[0], drop[1], cell=x,
+                               attach=top_face((x[0], x[1], x[2] - 1)), block=block)
+                    self.state.put(x, top_face((x[0], x[1], x[2] - 1)), loose=True, block=block)
+                    self.work.add(x, loose=True, block=block)
+                    del self.holding[robot]
+                    nav = self._walk(robot, stance)
+                    if isinstance(nav, str):  # the drop stance is a dead end: this relay does not work
+                        raise InfeasiblePlanError(f"block {block} at {list(cell)}: relay over {list(x)} "
+                                                  f"failed ({nav})", [cell])
+                    self._emit(robot, "move", "relay", stance, nav)
+                    self.pick(robot, x, "handoff", block, found=(stance, None))
+                    self.relays += 1
+                    return stance, None
+                if budget[0] <= 0:
+                    break
+            if budget[0] <= 0:
+                break
+        reasons.update(failure)
+        raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry it to no "
+                                  f"stance that grips it, and no terrace relays it ({_reasons(reasons)})", [cell])
+
+    def _terraces(self, robot: int, stance: Face, cell: Cell) -> list[Cell]:
+        """Free column tops in the reach window of ``stance``, highest first: where a relayed
+        block may lie (never a cell still to build, a feed, a pivot, a face a robot stands on)."""
+        st = self.state
+        sx, sy = stance.cell[0], stance.cell[1]
+        out = []
+        for dx, dy, d2 in self.stances._window:
+            col = (sx + dx, sy + dy)
+            if col not in st.floor or col in st.feeds or col in self.pivots or st.standing_on(col) \
+                    or col == (cell[0], cell[1]):
+                continue
+            x = (col[0], col[1], st.height(col))
+            if x in self.remaining or x in st.loose:
+                continue
+            out.append((-x[2], d2, x))
+        return [x for *_, x in sorted(out)]
+
     # ---- ferrying ------------------------------------------------------------
-    def handoff_cell(self, u: int, s: int, ferry: FerryNetwork) -> Cell | None:
-        """The first free hand-off cell from territory u toward s, never a cell still to build,
+    def handoff_cells(self, u: int, s: int, ferry: FerryNetwork) -> Iterable[Cell]:
+        """Free hand-off cells from territory u toward s, best first: never a cell still to build,
         a feed, a division's pivot column, or a face a robot stands on."""
         st = self.state
         for col in ferry.handoff_candidates(u, s):
@@ -117,14 +261,33 @@ class TaskBuilder:
             cell = (col[0], col[1], st.height(col))
             if cell in self.remaining or cell in st.loose:
                 continue
-            return cell
-        return None
+            yield cell
+
+    def _hand_over(self, carrier: int, receiver: int, u: int, s: int, block: int, ferry: FerryNetwork
+                   ) -> bool:
+        """Hand the block from ``carrier`` to ``receiver`` at the first free cell both can really
+        work from (the carrier places, the receiver picks); False when there is none."""
+        for k, hand in enumerate(self.handoff_cells(u, s, ferry)):
+            if k >= WALK_TRIES:
+                return False
+            below = top_face((hand[0], hand[1], hand[2] - 1))
+            drop = self._reach(carrier, self._ranked(carrier, hand), below, True, Counter(), tries=1)
+            if drop is None:
+                continue
+            take = self._reach(receiver, self._ranked(receiver, hand), top_face(hand), False, Counter(), tries=1)
+            if take is None or take[0] == drop[0]:
+                continue
+            self.place(carrier, hand, "handoff", block, found=drop)
+            # re-checked now that the carrier stands at its drop stance (the earlier check was before)
+            self.pick(receiver, hand, "handoff", block, found=self._pick_stance(receiver, hand, Counter()) or take)
+            return True
+        return False
 
     def deliver(self, target: Cell, division: int, route: Sequence[int], staffed: Mapping[int, int],
                 feed: Column, ferry: FerryNetwork) -> None:
         """Feed one block and carry it along ``route`` (division ids from the feeding division)
         to ``target``: each staffed division's robot carries it to a hand-off toward the next staffed
-        division; unstaffed divisions are crossed by the carrier; if no hand-off cell is free the
+        division; unstaffed divisions are crossed by the carrier; if no hand-off cell works the
         carrier goes on itself."""
         block = self.blocks
         self.blocks += 1
@@ -132,15 +295,20 @@ class TaskBuilder:
         if not chain or chain[-1] != division:
             raise RuntimeError(f"planner bug: division {division} is not staffed")
         cell = self.state.drop_feed(feed, block)
+        self.work.add(cell, loose=True, block=block)
         carrier = staffed[chain[0]]
         self.pick(carrier, cell, "feed", block)
         pos = {d: k for k, d in enumerate(route)}
         for s in chain[1:]:
-            u = route[pos[s] - 1]
-            hand = self.handoff_cell(u, s, ferry)
-            if hand is None:
-                continue
-            self.place(carrier, hand, "handoff", block)
-            carrier = staffed[s]
-            self.pick(carrier, hand, "handoff", block)
+            if self._hand_over(carrier, staffed[s], route[pos[s] - 1], s, block, ferry):
+                carrier = staffed[s]
         self.place(carrier, target, "build", block)
+
+
+def _short(exc: Exception) -> str:
+    text = str(exc)
+    return text.split(";")[0][:120]
+
+
+def _reasons(reasons: Counter) -> str:
+    return "; ".join(f"{n}x {why}" for why, n in reasons.most_common(3)) or "no usable stance"

@@ -10,8 +10,9 @@ location, the robot will inch to place a block."
   counter-clockwise from +x within a ring, but only ever a cell that is
   supported when it is placed (on the floor or a block below, or beside a
   block already placed in its layer, for horizontal overhangs).
-* `StanceChooser`: the top face a robot anchors on to pick or place a block
-  at a cell. It prefers the current stance, then the division's own built
+* `StanceChooser`: ranks the top faces a robot may anchor on to pick or place
+  a block at a cell (the builder keeps the first one the real kinematics
+  accept, `navigation.Worksite`). It prefers the current stance, then the division's own built
   blocks nearest its centre (the pivot), then floor or block tops that will
   not be built on in this layer, and only then faces over cells still to
   build (left again before anyone builds there). Faces of the target's
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Collection, Iterable, Sequence
+from collections.abc import Collection, Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -90,17 +91,19 @@ def is_buildable(cells: Sequence[Cell], built: Collection[Cell]) -> bool:
 
 
 class StanceChooser:
-    """Chooses the anchor face for handling a block at a cell (see the module docstring).
+    """Ranks the anchor faces for handling a block at a cell (see the module docstring).
 
-    Every stance is the top (+z) face of a floor column, so candidates are columns.
+    Every stance is the top (+z) face of a floor column, so candidates are columns. The ranking
+    uses the lateral reach model (`PlacementReach`) only to order candidates; whether a robot can
+    really grip from a stance, and walk there, is the caller's check with the real kinematics.
     """
 
     def __init__(self, state: BuildState, reach: PlacementReach):
         self.state = state
         self.reach = reach
-        r = int(math.floor(reach.radius))
+        r = int(math.floor(reach.radius)) + 1
         window = [(dx * dx + dy * dy, dx, dy) for dx in range(-r, r + 1) for dy in range(-r, r + 1)
-                  if (dx, dy) != (0, 0) and dx * dx + dy * dy <= reach.radius ** 2 + 1e-9]
+                  if (dx, dy) != (0, 0) and dx * dx + dy * dy <= (reach.radius + 1) ** 2]
         self._window = [(dx, dy, d2) for d2, dx, dy in sorted(window)]
         self._lo2 = reach.min_radius ** 2 - 1e-9
         self._hi2 = reach.radius ** 2 + 1e-9
@@ -122,45 +125,41 @@ class StanceChooser:
             return -1
         return h
 
-    def choose(self, robot: int, target: Cell, *, home: Collection[Cell] = (), home_centre: Cell | None = None,
-               remaining: Collection[Cell] = (), avoid: Collection[Column] = (), park: bool = False
-               ) -> tuple[Face, bool]:
-        """(stance, in_reach) for ``robot`` to handle the block at ``target``.
+    def ranked(self, robot: int, target: Cell, *, home: Collection[Cell] = (), home_centre: Cell | None = None,
+               remaining: Collection[Cell] = (), avoid: Collection[Column] = ()) -> list[Face]:
+        """Stances around ``target`` for ``robot``, best first: the current stance when the reach
+        model allows it, then columns the model puts in reach (by preference class, then distance),
+        then the rest of the window one cell beyond the model's reach.
 
         ``home``: the robot's division's cells; ``remaining``: cells of the layer still to build
-        (faces over them are used last); ``avoid``: columns not to stand on. ``park``: the robot
-        only waits: it walks to the nearest face nothing will ever be built on (no reach needed).
+        (faces over them are used last); ``avoid``: columns not to stand on.
         """
         st = self.state
         tx, ty, tz = target
         plane = tz + 1
         tcol = (tx, ty)
-        if park:
-            return self._nearest_anywhere(robot, target, home, target, remaining, avoid, park=True), True
         cur = st.stance[robot].cell
         ccol = (cur[0], cur[1])
-        lo2, hi2 = self._lo2, self._hi2
-        h = self._height_if_usable(robot, ccol, tcol, avoid)
-        if h >= 0 and (ccol[0], ccol[1], h) not in remaining:
-            dz = h - plane
-            if lo2 <= (ccol[0] - tx) ** 2 + (ccol[1] - ty) ** 2 + dz * dz <= hi2:
-                return st.stance[robot], True
-        best, best_key = None, None
         hc = home_centre or target
-        for dx, dy, d2 in self._window:
+        keyed = []
+        for dx, dy, d2 in [(ccol[0] - tx, ccol[1] - ty, None)] + self._window:
             col = (tx + dx, ty + dy)
+            if d2 is None:
+                d2 = dx * dx + dy * dy
+                if d2 > (self.reach.radius + 1) ** 2:
+                    continue
+            elif col == ccol:
+                continue
             h = self._height_if_usable(robot, col, tcol, avoid)
             if h < 0:
                 continue
             dz = h - plane
-            if not lo2 <= d2 + dz * dz <= hi2:
-                continue
-            key = self._rank(col, h, ccol, home, hc, remaining) + (d2, col[0], col[1])
-            if best_key is None or key < best_key:
-                best, best_key = (col, h), key
-        if best is not None:
-            return Face((best[0][0], best[0][1], best[1] - 1), Direction.PZ), True
-        return self._nearest_anywhere(robot, target, home, hc, remaining, avoid, park=False), False
+            modelled = self._lo2 <= d2 + dz * dz <= self._hi2
+            current = col == ccol and (col[0], col[1], h) not in remaining
+            key = (not modelled, not current) + self._rank(col, h, ccol, home, hc, remaining) + (d2, col[0], col[1])
+            keyed.append((key, Face((col[0], col[1], h - 1), Direction.PZ)))
+        keyed.sort(key=lambda k: k[0])
+        return [f for _, f in keyed]
 
     def _rank(self, col: Column, h: int, cur: Column, home: Collection[Cell], centre: Cell,
               remaining: Collection[Cell], park: bool = False) -> tuple[int, int]:
@@ -175,18 +174,21 @@ class StanceChooser:
             return (2, 0)
         return (3 if col == cur else 4, 0)
 
-    def _nearest_anywhere(self, robot: int, target: Cell, home: Collection[Cell], centre: Cell,
-                          remaining: Collection[Cell], avoid: Collection[Column], park: bool) -> Face:
-        """Out of reach everywhere: the best-ranked usable top face, nearest the target first."""
+    def nearest(self, robot: int, target: Cell, *, home: Collection[Cell] = (), centre: Cell | None = None,
+                remaining: Collection[Cell] = (), avoid: Collection[Column] = (), park: bool = False
+                ) -> Iterator[Face]:
+        """Usable top faces nearest ``target`` first, best-ranked class first (``park``: faces nothing
+        will be built on come first; otherwise the division's own pivot blocks)."""
         st = self.state
         fl = st.floor
+        centre = centre or target
         xs = np.arange(fl.x0, fl.x1 + 1)[:, None]
         ys = np.arange(fl.y0, fl.y1 + 1)[None, :]
         d2 = (xs - target[0]) ** 2 + (ys - target[1]) ** 2 + (st.heights - target[2] - 1) ** 2
         c = st.stance[robot].cell
         cur = (c[0], c[1])
         tcol = (target[0], target[1])
-        best, best_key = None, None
+        keyed = []
         for flat in np.argsort(d2, axis=None, kind="stable"):
             i, j = divmod(int(flat), fl.shape[1])
             col = (fl.x0 + i, fl.y0 + j)
@@ -194,11 +196,7 @@ class StanceChooser:
             if h < 0:
                 continue
             key = self._rank(col, h, cur, home, centre, remaining, park)
-            if key[0] <= (0 if park else 1):
-                return Face((col[0], col[1], h - 1), Direction.PZ)
-            key = (key[0], int(d2[i, j]), key[1])
-            if best_key is None or key < best_key:
-                best, best_key = (col, h), key
-        if best is None:
-            raise RuntimeError("no free face on the whole floor to stand on")
-        return Face((best[0][0], best[0][1], best[1] - 1), Direction.PZ)
+            keyed.append(((key[0], int(d2[i, j]), key[1], len(keyed)), Face((col[0], col[1], h - 1), Direction.PZ)))
+        keyed.sort(key=lambda k: k[0])
+        for _, face in keyed:
+            yield face

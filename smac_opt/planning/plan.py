@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -201,6 +202,7 @@ class ConstructionPlan:
             "name": self.name, "blocks": self.blocks, "layers": len(self.layers), "robots": self.robots,
             "divisions": sum(len(layer.divisions) for layer in self.layers), "rounds": len(rounds),
             "tasks": len(tasks), "handoffs": count("place", "handoff"), "step_asides": count("move", "step-aside"),
+            "relays": count("move", "relay"),
             "out_of_reach": sum(1 for t in tasks if not t.in_reach),
             "travel_per_robot": travel, "claim_rule": self.claim_rule,
             "auction": {"max_sum": sum(r.auction.max_cost for r in rounds),
@@ -251,13 +253,17 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     `Site.default` with ``seed``). ``claim``: "auction" (paper) or "optimal". ``divisions``:
     "auto", "milp" or "graph". ``reach`` (cells) defaults to `placement_reach(geometry)`, the
     paper's robot; ``max_division_size`` to its capacity. ``time_limit`` (s) and ``mip_rel_gap``
-    apply to each division MILP. Raises `UnachievableStructureError` naming the unsupported cells.
+    apply to each division MILP. Raises `UnachievableStructureError` naming the unsupported cells,
+    and `InfeasiblePlanError` naming a block the real robot cannot grip or get to (every stance
+    is checked with the kinematics and Face* as the plan is made; see `builder`).
     """
     t0 = time.perf_counter()
     if claim not in CLAIM_RULES:
         raise InvalidInputError(f"unknown claim rule {claim!r}; expected one of {', '.join(CLAIM_RULES)}")
     if divisions not in METHODS:
         raise InvalidInputError(f"unknown division method {divisions!r}; expected one of {', '.join(METHODS)}")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise InvalidInputError(f"time_limit must be a finite number of seconds > 0, got {time_limit!r}")
     require_achievable(structure, name)
     if site is None:
         site = Site.default(structure, 4 if robots is None else robots, seed=seed)
@@ -266,7 +272,7 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     site.validate(structure)
     reach = reach or placement_reach(geometry)
     size = reach.capacity if max_division_size is None else int(max_division_size)
-    builder = TaskBuilder(site, reach, structure.cells)
+    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed)
     layers: list[LayerPlan] = []
     for z in range(structure.layers):
         cells = structure.layer(z)

@@ -7,7 +7,11 @@ Kinds and purposes:
 * ``place`` / ``build``: set the block into its blueprint cell;
 * ``place`` / ``handoff``: leave the block at a hand-off cell for the next robot (ferrying);
 * ``move`` / ``disperse``: walk to the claimed division at the start of a round;
-* ``move`` / ``step-aside``: leave a face another robot is about to build on.
+* ``move`` / ``step-aside``: leave a face another robot is about to build on;
+* ``move`` / ``relay``: walk empty to where a block the robot left on a
+  terrace can be picked up again (it could not carry the block there);
+* ``move`` / ``make-way``: made by the simulator, not the planner: a robot
+  that has finished steps off a face another robot must stand on.
 
 Tasks carry a global sequence number ``seq``: executing them in that order
 is valid (every placement attached, no face shared); a simulator may run
@@ -22,7 +26,7 @@ from dataclasses import dataclass
 from ..errors import InvalidInputError
 from ..lattice import Cell, Face
 
-KINDS = {"pick": ("feed", "handoff"), "place": ("build", "handoff"), "move": ("disperse", "step-aside")}
+KINDS = {"pick": ("feed", "handoff"), "place": ("build", "handoff"), "move": ("disperse", "step-aside", "relay", "make-way")}
 
 
 @dataclass(frozen=True)
@@ -33,9 +37,10 @@ class Task:
     ``cell``: the block's cell, picked from or placed into (None for a move).
     ``attach``: for a placement, the face of a block (or the floor) the new block is set
     against. ``block``: serial number of the block, in feed order. ``division``: global id of
-    the division the robot has claimed (None while idle). ``travel``: Manhattan distance in
-    cells between the previous and this stance's cell, a lower bound on inching (Face* is not
-    in the toolkit yet). ``in_reach``: the stance is within fixed-base reach of ``cell``.
+    the division the robot has claimed (None while idle). ``travel``: the Face* steps of the
+    walk to the stance found at plan time (carrying where the robot carries). ``in_reach``:
+    the grip from the stance passed the real-kinematics check (always True in a plan made by
+    `plan_construction`, which refuses a block it cannot grip).
     """
 
     seq: int

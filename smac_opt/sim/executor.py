@@ -1,30 +1,38 @@
-"""Executing a `ConstructionPlan` with smart blocks and inchworms in simulated time (DESIGN §7).
+"""Executing a `ConstructionPlan` with smart blocks and inchworms in simulated time (paper §IV-§V).
 
-SimPy drives one process per robot and one for the operator. A robot runs
-its tasks in plan order; each task is a behaviour-tree pass (`behaviour`):
+SimPy drives one process per robot and one per feed for the operator. A
+robot runs its tasks in plan order; each task is a behaviour-tree pass
+(`behaviour`):
 
-* **Update**: ask the home block for the structure's state: a flooded query
-  and its reply over the block network (hop latency, retransmission of lost
-  messages until confirmed);
-* **Wait**: until the task can start: the block fed or handed off, the cells
-  it attaches to and stands on built, the stance face free of other robots;
-* **Move**: Face* footsteps to the stance on the structure as built now
-  (time per step: the paper's 40 s, or the planned OMPL motion plus the
-  gripper's 20 s engage and 10 s disengage); a step while carrying may fail
-  (the paper's 80 %) and is then repeated;
-* **Build** / **Ferry**: pick or place (one engage and one disengage); a
-  placed block joins the network and announces itself to the home block.
-  Time spent moving with a block is booked to Build or Ferry by the block's
-  purpose, as the paper's behaviour figure does.
+* **Update**: ask the home block for the structure's state: a query and its
+  reply over the block network (hop latency, lost messages resent);
+* **Wait**: until the task can start: its block lying where the task picks
+  it, the cells it attaches to and stands on built, the cell it fills empty
+  and not under another robot's foot, the stance free of other robots;
+* **Move**: Face* footsteps to the stance on the structure as it stands now
+  (placed and loose blocks, other robots' feet), taken one step at a time:
+  each step docks on a face no other foot holds, or the walk is planned
+  again. Time per step: the paper's 40 s, or the planned OMPL motion plus
+  the gripper's 20 s engage and 10 s disengage; a foot that starts free has
+  nothing to disengage. A carrying step may fail (the paper's 80 %) and is
+  repeated. A walk ends with the empty foot on the stance; the trailing foot
+  then lifts off (one disengage), so the robot works and waits on one foot;
+* **Build** / **Ferry**: pick or place (one engage and one disengage), after
+  the grip is checked with the real kinematics from the stance. A placed
+  block joins the network and announces itself to the home block.
 
-Invariants checked throughout: no block placed twice or lost, every
-placement attached, never two robots on one face. A run where every process
-waits on something that never happens is a deadlock and is reported with
-what each robot waits for.
+Every block moves through the `BlockLedger`; a move the physical world does
+not allow ends the run at once with that reason. The event log starts with
+the site and names both feet of every step, so `replay` can check a run
+without the executor. A stopped robot's remaining tasks are merged, in plan
+order, into the queue of the robot that takes over; a robot waiting for
+something an earlier task of that queue provides sets its task aside.
 """
 
 from __future__ import annotations
 
+import bisect
+import dataclasses
 import logging
 import time
 from collections import defaultdict
@@ -36,12 +44,13 @@ import simpy
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
-from ..lattice import Cell, Face
-from ..navigation import FaceGraph, Navigator
+from ..lattice import Cell, Direction, Face
+from ..navigation.worksite import Worksite, top_face
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
 from .behaviour import Action, Condition, Selector, Sequence
 from .faults import Faults
+from .ledger import BlockLedger, LedgerError
 from .metrics import SimResult
 from .network import BlockNetwork, Led, NetworkConfig
 
@@ -51,6 +60,7 @@ PAPER_STEP_S = 40.0
 """One inching step every 40 s (paper §V-B): ~20 s engaging, ~10 s disengaging, the rest moving."""
 TIMINGS = ("paper", "ompl")
 BEHAVIOURS = ("Update", "Move", "Wait", "Build", "Ferry")
+LOG_VERSION = 1
 
 
 @dataclass(frozen=True)
@@ -58,7 +68,9 @@ class SimConfig:
     """Timing of a run (s). ``timing`` "paper" charges ``step_s`` per inching step; "ompl" the planned
     motion plus ``engage_s`` and ``disengage_s``. A pick or a place costs one engage and one disengage.
     The operator sets a block down at each feed every ``feed_interval_s``, or as soon as the spot
-    is clear if the last block is still there."""
+    is clear if the last block is still there. A walk that finds no path waits for the site to change
+    (or ``retry_wait_s``) and tries again, ``max_retries`` times; a failing carrying step is repeated
+    at most ``max_step_attempts`` times."""
 
     timing: str = "paper"
     step_s: float = PAPER_STEP_S
@@ -67,6 +79,7 @@ class SimConfig:
     feed_interval_s: float = 0.0
     retry_wait_s: float = 60.0
     max_retries: int = 20
+    max_step_attempts: int = 50
     network: NetworkConfig = NetworkConfig()
     seed: int = 0
 
@@ -74,18 +87,26 @@ class SimConfig:
         if self.timing not in TIMINGS:
             raise InvalidInputError(f"unknown timing {self.timing!r}; choose one of {', '.join(TIMINGS)}")
         for name in ("step_s", "engage_s", "disengage_s", "feed_interval_s", "retry_wait_s"):
-            if not getattr(self, name) >= 0:
-                raise InvalidInputError(f"{name} must be a non-negative number of seconds")
+            if not getattr(self, name) >= 0 or getattr(self, name) == float("inf"):
+                raise InvalidInputError(f"{name} must be a finite, non-negative number of seconds")
+        if self.step_s < self.disengage_s:
+            raise InvalidInputError("step_s must be at least disengage_s")
+        if self.max_retries < 0 or self.max_step_attempts < 1:
+            raise InvalidInputError("max_retries must be >= 0 and max_step_attempts >= 1")
 
 
 @dataclass
 class Robot:
-    """A robot's state during a run."""
+    """A robot's state during a run: ``face`` is where ``foot`` is docked (its stance); the other
+    foot is free, or docked on ``trailing`` during and just after a walk."""
 
     id: int
     face: Face
     tasks: list[Task]
+    foot: Foot = Foot.ONE
+    trailing: Face | None = None
     carrying: int | None = None
+    carry_foot: Foot | None = None
     alive: bool = True
     stop_requested: bool = False
     seconds: dict = field(default_factory=lambda: {b: 0.0 for b in BEHAVIOURS})
@@ -95,6 +116,15 @@ class Robot:
     waiting_for: str = ""
     task: Task | None = None
     done: bool = False
+    wake: simpy.Event | None = None
+
+    @property
+    def free_foot(self) -> Foot:
+        return self.foot.other
+
+    def at(self, stance: Face) -> bool:
+        """Docked on ``stance`` with the foot that can work: the empty one when carrying."""
+        return self.face == stance and (self.carrying is None or self.foot is not self.carry_foot)
 
 
 class Simulation:
@@ -103,12 +133,11 @@ class Simulation:
     def __init__(self, plan: ConstructionPlan, geometry: InchwormGeometry | None = None, *,
                  config: SimConfig = SimConfig(), faults: Faults = Faults()):
         self.plan, self.config, self.faults = plan, config, faults
-        self.geometry = geometry or InchwormGeometry.paper()
         self.env = simpy.Environment()
         self.rng = np.random.default_rng(config.seed)
         site = plan.site
-        self.graph = FaceGraph(None, site.floor)
-        self.nav = Navigator(self.graph, self.geometry, seed=config.seed)
+        self.work = Worksite(site.floor, geometry, seed=config.seed, max_expansions=20_000)
+        self.geometry = self.work.geometry
         floor = [(x, y, -1) for x, y in site.floor.columns()]
         self.network = BlockNetwork.from_cells(floor, self.env, config.network)
         self.home = site.homes[0]
@@ -116,20 +145,22 @@ class Simulation:
         self.tasks = plan.tasks()  # in plan order; sorted once
         for t in self.tasks:
             self.robots[t.robot].tasks.append(t)
-        self.standing: dict[Face, int] = {r.face: r.id for r in self.robots}
-        self.placed: dict[Cell, float] = {}
+        self.docked: dict[Face, int] = {r.face: r.id for r in self.robots}
+        self.filling: dict[Cell, int] = {}        # cells a robot is setting a block into right now
+        self.ledger = BlockLedger()
+        self.placed_at: dict[Cell, float] = {}
+        self.blueprint = [t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"]
+        self.required = len(self.blueprint)
         self.violations: list[str] = []
         self.events: list[dict] = []
         self._signals: dict = {}
-        self._free_events: dict[Face, simpy.Event] = {}
-        self._fed_at_feed: dict = defaultdict(int)
-        self._feed_queue = self._feed_order()
+        self._change = self.env.event()
         self._hops_cache: dict | None = None
         self.failure: str | None = None
         self.nav_wall_s = 0.0
         self.finished_at = 0.0
-        self.required = sum(1 for t in self.tasks if t.kind == "place" and t.purpose == "build")
         self._round_of, self._round_builds = _rounds(plan, self.tasks)
+        self._before = _earlier_on_same_face(self.tasks)
         self._round_placed: dict[int, int] = defaultdict(int)
         self._progress = None
 
@@ -144,61 +175,108 @@ class Simulation:
         if not ev.triggered:
             ev.succeed()
 
+    def _changed(self) -> None:
+        """Something on the site changed (a block or a foot moved): wake walks that found no path."""
+        ev, self._change = self._change, self.env.event()
+        ev.succeed()
+
     def log(self, robot: int | None, event: str, **data) -> None:
         self.events.append({"t": round(self.env.now, 6), "robot": robot, "event": event, **data})
+
+    def _header(self) -> None:
+        site, c = self.plan.site, self.config
+        self.log(None, "site", version=LOG_VERSION, floor=[site.floor.x0, site.floor.y0, site.floor.x1, site.floor.y1],
+                 feeds=[list(f) for f in site.feeds], homes=[list(h) for h in site.homes],
+                 blueprint=[list(cell) for cell in self.blueprint],
+                 robots=[{"id": r.id, "anchor": str(r.face), "anchor_foot": int(r.foot)} for r in self.robots],
+                 geometry=_jsonable(dataclasses.asdict(self.geometry)),
+                 timing={"mode": c.timing, "step_s": c.step_s, "engage_s": c.engage_s, "disengage_s": c.disengage_s})
 
     # ---- the run -----------------------------------------------------------------------------------
     def run(self, progress=None) -> SimResult:
         """Simulate to the end. ``progress(placed, required)`` is called after each placement."""
         self._progress = progress
         wall = time.perf_counter()
-        self._operator()
+        self._header()
+        for col, blocks in self._feed_queue().items():
+            self.env.process(self._feed(col, blocks))
         for robot in self.robots:
             self.env.process(self._robot(robot))
         for robot_id, at in self.faults.robot_stops:
             self.env.process(self._stop_robot(robot_id, at))
         for cell, at in self.faults.block_offline:
             self.env.process(self._block_offline(cell, at))
-        self.env.run()
-        if not all(r.done for r in self.robots if r.alive) and self.failure is None:
+        try:
+            self.env.run()
+        except LedgerError as exc:
+            self.failure = f"t={self.env.now:.1f} s: {exc}"
+        if self.failure is None and not all(r.done for r in self.robots if r.alive):
             stuck = "; ".join(f"robot {r.id} at task {r.task.seq if r.task else '-'} waits for {r.waiting_for}"
                               for r in self.robots if r.alive and not r.done)
             self.failure = f"deadlock: {stuck}"
-        self._check_final()
+        if self.failure is None:
+            self.violations.extend(self.ledger.problems(self.blueprint))
+            if self.violations:
+                self.failure = self.violations[0]
         return SimResult.collect(self, time.perf_counter() - wall)
 
-    def _feed_order(self) -> dict[tuple[int, int], list[int]]:
+    def _feed_queue(self) -> dict[tuple[int, int], list[int]]:
         """Blocks in feed order per feed column (the operator's queue)."""
         order: dict = defaultdict(list)
         for t in self.tasks:
             if t.kind == "pick" and t.purpose == "feed":
-                order[(t.cell[0], t.cell[1])].append(t.block)
+                order[(t.cell[0], t.cell[1])].append((t.block, t.cell))
         return order
 
-    def _operator(self):
-        """Sets a block down at its feed every ``feed_interval_s`` (paper §V: a virtual operator);
-        while the previous block still lies there, it waits and then sets the next one at once."""
-        for col, blocks in self._feed_queue.items():
-            self.env.process(self._feed(col, list(blocks)))
-
-    def _feed(self, col, blocks: list[int]):
+    def _feed(self, col, blocks: list[tuple[int, Cell]]):
+        """The operator (paper §V, a virtual operator) sets a block down at the feed every
+        ``feed_interval_s``; while the spot is taken, it waits and then sets the next one at once."""
         due = self.config.feed_interval_s
-        for b in blocks:
+        for b, cell in blocks:
             yield self.env.timeout(max(0.0, due - self.env.now))
-            self.fire(("fed", b))
-            self.log(None, "fed", block=b, feed=list(col))
+            yield from self._until_settable(cell, f"feed {col}")
+            self.ledger.fed(b, cell)
+            self.work.add(cell, loose=True, block=b)
+            self.fire(("lies", b, cell))
+            self._changed()
+            self.log(None, "fed", block=b, cell=list(cell))
             feed_block = (col[0], col[1], -1)  # the floor block under the feed tells everyone
             if feed_block in self.network.graph:
                 self.network.flood(feed_block)
             due = self.env.now + self.config.feed_interval_s
-            yield self.signal(("picked", b))
+            yield self.signal(("taken", b, cell))
+
+    def _until_settable(self, cell: Cell, who: str, robot: Robot | None = None):
+        """Wait until ``cell`` holds no block and no foot is docked on a face looking into it."""
+        while True:
+            b = self.ledger.occupant(cell)
+            if b is not None:
+                if cell in self.ledger.placed:
+                    raise LedgerError(f"{who} sets a block into {list(cell)}, where block {b} is placed")
+                if robot is not None:
+                    robot.waiting_for = f"cell {list(cell)} to be cleared of block {b}"
+                yield self.signal(("taken", b, cell))
+                continue
+            under = [f for f in self._faces_into(cell) if f in self.docked and self.docked[f] != getattr(robot, "id", -1)]
+            if under:
+                if robot is not None:
+                    robot.waiting_for = f"robot {self.docked[under[0]]} to leave {under[0]}"
+                yield self._change
+                continue
+            return
+
+    @staticmethod
+    def _faces_into(cell: Cell) -> list[Face]:
+        from ..lattice import DIRECTIONS, offset
+
+        return [Face(offset(cell, d), d.opposite) for d in DIRECTIONS]
 
     # ---- a robot -----------------------------------------------------------------------------------
     def _robot(self, robot: Robot):
         tree = Sequence("task", [
             Action("Update", self._update, "Update"),
             Selector("ready", [Condition("ready", self._ready), Action("Wait", self._wait, "Wait")]),
-            Selector("at stance", [Condition("at stance", lambda ctx: ctx.robot.face == ctx.robot.task.stance),
+            Selector("at stance", [Condition("at stance", lambda ctx: ctx.robot.at(ctx.robot.task.stance)),
                                    Action("Move", self._move, self._moving_behaviour)]),
             Action("Work", self._work, self._task_behaviour),
         ])
@@ -209,6 +287,11 @@ class Simulation:
             robot.task = robot.tasks.pop(0)
             ctx = _Ctx(self, robot)
             ok = yield from tree.run(ctx)
+            if ok:
+                self.fire(("task done", robot.task.seq))
+            if ctx.set_aside:  # an earlier task was merged in: do it first
+                bisect.insort(robot.tasks, robot.task, key=lambda t: t.seq)
+                continue
             if not ok:
                 self.failure = self.failure or f"robot {robot.id} failed task {robot.task.seq}: {robot.waiting_for}"
                 return
@@ -220,18 +303,13 @@ class Simulation:
         t = ctx.robot.task
         if t.kind == "move":
             return "Move"
-        return "Ferry" if self._ferrying(t) else "Build"
+        return "Ferry" if t.purpose == "handoff" else "Build"
 
     def _moving_behaviour(self, ctx) -> str:
         r = ctx.robot
         if r.carrying is None:
             return "Move"
-        return "Ferry" if self._ferrying(r.task) else "Build"
-
-    @staticmethod
-    def _ferrying(t: Task) -> bool:
-        """A task that passes a block on rather than building it: a hand-off, or a pick that ends in one."""
-        return t.purpose == "handoff"
+        return "Ferry" if r.task.purpose == "handoff" else "Build"
 
     def _update(self, ctx):
         """Query the home block from the block under the robot's anchored foot and wait for the reply."""
@@ -251,12 +329,12 @@ class Simulation:
         return True
 
     def _requirements(self, t: Task) -> list:
-        need = []
-        k = self._round_of[t.seq]
+        need = [("task done", s) for s in self._before.get(t.seq, ())]
+        k = self._round_of.get(t.seq, 0)
         if k > 0:  # reactive replanning (paper §IV-A): a round starts when the one before is built
             need.append(("round built", k - 1))
         if t.kind == "pick":
-            need.append(("fed", t.block) if t.purpose == "feed" else ("handed", t.block))
+            need.append(("lies", t.block, t.cell))
         if t.kind == "place" and t.attach is not None and t.attach.cell[2] >= 0:
             need.append(("placed", t.attach.cell))
         if t.stance.cell[2] >= 0:
@@ -265,113 +343,193 @@ class Simulation:
 
     def _ready(self, ctx) -> bool:
         t = ctx.robot.task
-        free = self.standing.get(t.stance, ctx.robot.id) == ctx.robot.id
+        free = self.docked.get(t.stance, ctx.robot.id) == ctx.robot.id
         return free and all(self.signal(k).triggered for k in self._requirements(t))
 
     def _wait(self, ctx):
         r, t = ctx.robot, ctx.robot.task
         for key in self._requirements(t):
-            if not self.signal(key).triggered:
-                r.waiting_for = f"{key[0]} {key[1]}"
-                yield self.signal(key)
-        while self.standing.get(t.stance, r.id) != r.id:
-            r.waiting_for = f"face {t.stance} (robot {self.standing[t.stance]} stands there)"
-            yield self._freed(t.stance)
+            while not self.signal(key).triggered:
+                r.waiting_for = f"{key[0]} {' '.join(str(list(v)) if isinstance(v, tuple) else str(v) for v in key[1:])}"
+                if r.carrying is None and r.tasks and r.tasks[0].seq < t.seq:
+                    ctx.set_aside = True
+                    return False
+                r.wake = self.env.event()
+                yield self.signal(key) | r.wake
+        while self.docked.get(t.stance, r.id) != r.id:
+            r.waiting_for = f"face {t.stance} (robot {self.docked[t.stance]} stands there)"
+            yield self._change
         r.waiting_for = ""
         return True
 
-    def _freed(self, face: Face) -> simpy.Event:
-        """An event that fires when the robot on ``face`` leaves it."""
-        if face not in self._free_events:
-            self._free_events[face] = self.env.event()
-        return self._free_events[face]
+    def _undock(self, face: Face | None, robot: Robot) -> None:
+        if face is not None and self.docked.get(face) == robot.id:
+            del self.docked[face]
+            self._changed()
 
-    def _leave(self, robot: Robot) -> None:
-        if self.standing.get(robot.face) == robot.id:
-            del self.standing[robot.face]
-        event = self._free_events.pop(robot.face, None)
-        if event is not None:
-            event.succeed()
+    def _others(self, robot: Robot) -> list[Face]:
+        """Faces ``robot`` may not step on: other robots' feet, and faces of cells being filled."""
+        return ([f for f, rid in self.docked.items() if rid != robot.id]
+                + [f for cell in self.filling for f in self._faces_into(cell)])
+
+    def _can_dock(self, robot: Robot, face: Face) -> bool:
+        return (self.docked.get(face, robot.id) == robot.id and face.facing_cell not in self.filling
+                and self.work.standable(face))
 
     def _move(self, ctx):
-        """Face* to the stance; on no path (robots in the way), wait and try again."""
+        """Walk to the stance; on no path (robots or loose blocks in the way), wait for the site to
+        change and plan again; a step whose face another foot took meanwhile re-plans the rest."""
         r, goal = ctx.robot, ctx.robot.task.stance
-        for attempt in range(self.config.max_retries + 1):
-            others = [f for f, rid in self.standing.items() if rid != r.id]
+        ompl = self.config.timing == "ompl"
+        retries = 0
+        while not r.at(goal):
+            holder = self.docked.get(goal, r.id)
+            if holder != r.id:  # wait for the robot on the stance to leave (a finished one makes way)
+                r.waiting_for = f"face {goal} (robot {holder} stands there)"
+                if self.robots[holder].done and self.robots[holder].alive:
+                    self._make_way(self.robots[holder], goal)
+                yield self._change
+                continue
             try:
-                nav = self.nav.navigate(r.face, goal, occupied=others,
-                                        carrying_foot=None if r.carrying is None else Foot.TWO,
-                                        motions=self.config.timing == "ompl")
-                self.nav_wall_s += nav.wall_s
-                break
-            except InvalidInputError as exc:  # the stance is no longer (or not yet) a face to stand on
-                r.waiting_for = f"stance {goal}: {exc}"
-                return False
+                nav = self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
+                                     start_source=r.trailing, occupied=self._others(r), motions=ompl)
             except NoPathError as exc:
+                retries += 1
                 r.waiting_for = f"a path to {goal} ({exc})"
-                self.log(r.id, "no-path", goal=str(goal), attempt=attempt)
-                yield self.env.timeout(self.config.retry_wait_s)
-        else:
-            return False
-        if self.standing.get(goal, r.id) != r.id:  # someone arrived while we planned
-            return (yield from self._move(ctx))
-        self._leave(r)
-        self.standing[goal] = r.id
-        durations = ([m.trajectory.duration + self.config.engage_s + self.config.disengage_s for m in nav.motions]
-                     if self.config.timing == "ompl" else [self.config.step_s] * nav.path.inching)
-        for d in durations:
-            yield self.env.timeout(d)
-            while r.carrying is not None and self.rng.random() < self.faults.step_failure:
-                r.failed_steps += 1  # the step slipped: back off and do it again (paper: 8/10 succeed)
-                self.log(r.id, "step-failed")
-                yield self.env.timeout(d)
-            r.steps += 1
-        self.log(r.id, "moved", to=str(goal), steps=nav.path.inching)
-        r.face = goal
+                self.log(r.id, "no-path", goal=str(goal), attempt=retries)
+                if retries > self.config.max_retries:
+                    return False
+                yield self._change | self.env.timeout(self.config.retry_wait_s)
+                continue
+            self.nav_wall_s += nav.wall_s
+            motions = nav.motions if ompl else [None] * nav.path.inching
+            for step, motion in zip(nav.path.steps, motions):
+                if not (yield from self._until_dockable(r, step.target)):
+                    break  # a block covers the face now, or its robot stays: plan again from here
+                yield from self._step(r, step, motion, nav)
+            self.log(r.id, "moved", to=str(r.face), steps=nav.path.inching)
+        yield from self._lift_trailing(r)
         return True
+
+    def _until_dockable(self, r: Robot, face: Face):
+        """True once ``face`` can be docked on; a robot on it is waited for (it is passing by, and
+        the walk was planned from this very stance) up to ``retry_wait_s``, then False."""
+        deadline = self.env.now + self.config.retry_wait_s
+        while not self._can_dock(r, face):
+            if not self.work.standable(face) or self.env.now >= deadline:
+                return False
+            r.waiting_for = f"face {face} to be free for the next step"
+            yield self._change | self.env.timeout(deadline - self.env.now)
+        return True
+
+    def _make_way(self, robot: Robot, face: Face) -> None:
+        """A robot that has finished steps off ``face`` (another robot's stance) to the nearest top
+        face of a finished column that no one stands on or is filling."""
+        if robot.task is not None and robot.task.purpose == "make-way":
+            return
+        done = {c for c in self.blueprint if c in self.placed_at}
+        todo = {(c[0], c[1]) for c in self.blueprint if c not in done}
+        fl, here = self.plan.site.floor, robot.face.cell
+        spots = sorted(((abs(x - here[0]) + abs(y - here[1]), x, y) for x, y in fl.columns()
+                        if (x, y) not in todo and (x, y) not in self.plan.site.feeds), key=lambda k: k[0])
+        for _, x, y in spots[:12]:
+            top = Face((x, y, int(self.work.heights[x - fl.x0, y - fl.y0]) - 1), Direction.PZ)
+            if top != face and top not in self.docked and self._can_dock(robot, top):
+                robot.tasks.append(Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0))
+                robot.done = False
+                self.env.process(self._robot(robot))
+                return
+
+    def _step(self, r: Robot, step, motion, nav):
+        """One inching step: reserve the target face, take the time (repeating failed carrying
+        attempts), then the trailing foot's old face is free and the roles swap."""
+        self.docked[step.target] = r.id
+        if motion is None:
+            d = self.config.step_s - (self.config.disengage_s if step.source is None else 0.0)
+        else:
+            d = motion.trajectory.duration + nav.step_overhead_s(step)
+        fields = {"anchor": str(step.anchor), "anchor_foot": int(step.base_foot), "foot": int(step.moving_foot),
+                  "from": None if step.source is None else str(step.source), "to": str(step.target),
+                  "carrying": r.carrying, "carry_foot": None if r.carry_foot is None else int(r.carry_foot)}
+        for attempt in range(self.config.max_step_attempts):
+            start = self.env.now
+            yield self.env.timeout(d)
+            if r.carrying is None or self.rng.random() >= self.faults.step_failure:
+                break
+            r.failed_steps += 1  # the step slipped: back off and do it again (paper: 8/10 succeed)
+            self.log(r.id, "step-failed", start=start, **fields)
+        else:
+            raise LedgerError(f"robot {r.id}: step {step.anchor} -> {step.target} failed "
+                              f"{self.config.max_step_attempts} times")
+        self._undock(step.source, r)
+        r.trailing, r.face, r.foot = step.anchor, step.target, step.moving_foot
+        r.steps += 1
+        self.log(r.id, "step", start=start, **fields)
+
+    def _lift_trailing(self, r: Robot):
+        """After a walk the trailing foot lifts off (one disengage): the robot stands on one foot."""
+        if r.trailing is None:
+            return
+        start = self.env.now
+        yield self.env.timeout(self.config.disengage_s)
+        self.log(r.id, "lifted", start=start, foot=int(r.free_foot), face=str(r.trailing))
+        self._undock(r.trailing, r)
+        r.trailing = None
 
     def _work(self, ctx):
         r, t = ctx.robot, ctx.robot.task
         if t.kind == "move":
             return True
+        if t.kind == "place":
+            yield from self._until_settable(t.cell, f"robot {r.id}", r)
+        target = top_face(t.cell) if t.kind == "pick" else t.attach
+        why = self.work.grip(r.face, target, holding=t.kind == "place", foot=r.foot)
+        if why is not None:
+            raise LedgerError(f"robot {r.id} cannot {t.kind} block {t.block} at {list(t.cell)} from "
+                              f"{r.face}: {why}")
+        start = self.env.now
+        if t.kind == "place":
+            self.filling[t.cell] = r.id
         yield self.env.timeout(self.config.engage_s + self.config.disengage_s)
+        self.filling.pop(t.cell, None)
+        data = {"start": start, "block": t.block, "cell": list(t.cell), "stance": str(r.face),
+                "foot": int(r.free_foot)}
         if t.kind == "pick":
-            if r.carrying is not None:
-                self.violations.append(f"t={self.env.now:.1f} s: robot {r.id} picks block {t.block} "
-                                       f"while holding block {r.carrying} (lost)")
-            r.carrying = t.block
-            self.fire(("picked", t.block))
-            self.log(r.id, "picked", block=t.block, purpose=t.purpose)
+            self.ledger.pick(r.id, t.block, t.cell)
+            self.work.take(t.cell)
+            r.carrying, r.carry_foot = t.block, r.free_foot
+            self.fire(("taken", t.block, t.cell))
+            self._changed()
+            self.log(r.id, "picked", **data)
             return True
-        r.carrying = None
+        self.ledger.release(r.id, t.block, t.cell, placed=t.purpose == "build")
+        r.carrying = r.carry_foot = None
+        data["attach"] = str(t.attach)
         if t.purpose == "handoff":
             r.ferried += 1
-            self.fire(("handed", t.block))
-            self.log(r.id, "handed-off", block=t.block, cell=list(t.cell))
+            self.work.add(t.cell, loose=True, block=t.block)
+            self.fire(("lies", t.block, t.cell))
+            self._changed()
+            self.log(r.id, "handed-off", **data)
             return True
-        self._place(r, t)
+        self._place(r, t, data)
         return True
 
-    def _place(self, robot: Robot, t: Task) -> None:
+    def _place(self, robot: Robot, t: Task, data: dict) -> None:
         cell = t.cell
-        if cell in self.placed:
-            self.violations.append(f"t={self.env.now:.1f} s: cell {list(cell)} placed twice")
-        attached = t.attach is not None and (t.attach.cell[2] < 0 or t.attach.cell in self.placed)
-        if not attached:
-            self.violations.append(f"t={self.env.now:.1f} s: block {t.block} at {list(cell)} not attached")
-        self.placed[cell] = self.env.now
+        self.placed_at[cell] = self.env.now
         k = self._round_of[t.seq]
         self._round_placed[k] += 1
         if self._round_placed[k] == self._round_builds[k]:
             self.fire(("round built", k))
-        self.graph = self.graph.with_block(cell)
-        self.nav.update(self.graph)
+        self.work.add(cell)
         self.network.add_block(cell)
         self._hops_cache = None
         self.fire(("placed", cell))
-        self.log(robot.id, "placed", block=t.block, cell=list(cell))
+        self._changed()
+        self.log(robot.id, "placed", purpose="build", **data)
         if self._progress is not None:
-            self._progress(len(self.placed), self.required)
+            self._progress(len(self.placed_at), self.required)
         self.env.process(self._announce(cell))
 
     def _announce(self, cell: Cell):
@@ -397,19 +555,22 @@ class Simulation:
         self.log(robot_id, "robot-fault")
 
     def _retire(self, r: Robot) -> None:
-        """The operator lifts the stopped robot off; the robot with the fewest tasks left takes over
-        the rest of its work (its division is reclaimed)."""
+        """The operator lifts the stopped robot off; a robot with empty hands and the fewest tasks
+        left takes over the rest of its work, merged into its own queue in plan order."""
         r.alive, r.done = False, True
-        self._leave(r)
+        for face in [f for f, rid in self.docked.items() if rid == r.id]:
+            self._undock(face, r)
         heirs = [o for o in self.robots if o.alive]
         if not heirs:
             self.failure = f"robot {r.id} stopped and no robot is left"
             return
-        heir = min(heirs, key=lambda o: (len(o.tasks), o.id))
+        heir = min(heirs, key=lambda o: (o.carrying is not None, len(o.tasks), o.id))
         moved, r.tasks = r.tasks, []
         self.log(r.id, "robot-stopped", reassigned_to=heir.id, tasks=len(moved))
         restart = heir.done and bool(moved)
-        heir.tasks.extend(moved)
+        heir.tasks = sorted(heir.tasks + moved, key=lambda t: t.seq)
+        if heir.wake is not None and not heir.wake.triggered:
+            heir.wake.succeed()
         if restart:
             heir.done = False
             self.env.process(self._robot(heir))
@@ -432,23 +593,12 @@ class Simulation:
                  by=[list(n) for n in self.network.graph.neighbors(cell) if self.network.led[n] is Led.NEIGHBOUR_FAILED])
         self.log(None, "replacement-queued", cell=list(cell))
 
-    def _check_final(self) -> None:
-        required = {t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"}
-        missing = required - set(self.placed)
-        if missing and self.failure is None:
-            self.failure = f"{len(missing)} blocks never placed"
-        carried = [r.id for r in self.robots if r.carrying is not None]
-        if carried and self.failure is None:
-            self.violations.append(f"robots {carried} still hold a block at the end")
-
 
 def _rounds(plan: ConstructionPlan, tasks: list[Task]) -> tuple[dict[int, int], dict[int, int]]:
     """Each task's claiming round (counted over all layers, bottom-up) and the builds of each round.
 
     A round's tasks are a contiguous run of sequence numbers; the moves of robots left idle are
     planned as the next round begins, so they belong to that round."""
-    import bisect
-
     ends = [max(t.seq for d in layer.divisions if d.id in rnd.divisions for t in d.tasks)
             for layer in plan.layers for rnd in layer.rounds]
     round_of = {t.seq: min(bisect.bisect_left(ends, t.seq), len(ends) - 1) for t in tasks}
@@ -459,12 +609,36 @@ def _rounds(plan: ConstructionPlan, tasks: list[Task]) -> tuple[dict[int, int], 
     return round_of, builds
 
 
+def _earlier_on_same_face(tasks: list[Task]) -> dict[int, tuple[int, ...]]:
+    """For each task, the last earlier task of every other robot on the same stance face.
+
+    Robots take a stance in plan order: a robot reaches a face only after the robots the plan
+    put there before it have done their work there. Without this, a robot that ran ahead of the
+    plan can stand where an earlier task needs to be and wait for a block that robot must place."""
+    last: dict = defaultdict(dict)                 # face -> robot -> last seq so far
+    out: dict[int, tuple[int, ...]] = {}
+    for t in tasks:
+        users = last[t.stance]
+        prior = tuple(seq for robot, seq in users.items() if robot != t.robot)
+        if prior:
+            out[t.seq] = prior
+        users[t.robot] = t.seq
+    return out
+
+
+def _jsonable(value):
+    if isinstance(value, tuple):
+        return [_jsonable(v) for v in value]
+    return value
+
+
 @dataclass
 class _Ctx:
     """What a behaviour-tree pass sees: the simulation, its robot, and where time is booked."""
 
     sim: Simulation
     robot: Robot
+    set_aside: bool = False
 
     @property
     def env(self):
@@ -472,7 +646,6 @@ class _Ctx:
 
     def book(self, behaviour: str, seconds: float) -> None:
         self.robot.seconds[behaviour] += seconds
-
 
 
 def simulate(plan: ConstructionPlan, geometry: InchwormGeometry | None = None, *, config: SimConfig = SimConfig(),

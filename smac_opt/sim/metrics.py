@@ -64,9 +64,9 @@ class SimResult:
         robots = tuple({"id": r.id, **{k: round(v, 6) for k, v in r.seconds.items()}, "steps": r.steps,
                         "failed_steps": r.failed_steps, "ferried": r.ferried, "stopped": not r.alive}
                        for r in sim.robots)
-        ok = sim.failure is None and not sim.violations and len(sim.placed) == required
+        ok = sim.failure is None and not sim.violations and len(sim.placed_at) == required
         makespan = sim.finished_at if ok else sim.env.now
-        return cls(ok, sim.failure, len(sim.placed), required, makespan, sum(r.steps for r in sim.robots),
+        return cls(ok, sim.failure, len(sim.placed_at), required, makespan, sum(r.steps for r in sim.robots),
                    robots, sum(r.ferried for r in sim.robots), sim.network.messages, sim.network.bytes,
                    lower_bound_s(required, len(sim.robots), engage_s=c.engage_s, disengage_s=c.disengage_s,
                                  feed_interval_s=c.feed_interval_s),

@@ -1,11 +1,11 @@
-"""Replay a simulation event log without the executor: an independent check (DESIGN §7).
+"""Replay a simulation event log without the executor: an independent check of a run.
 
 The checker reads only the log. It shares no code with the executor, the
 planner or Face*: it rebuilds the block ledger, every robot's feet and the
 solid structure from the events, and reports each event that breaks physics
 (a block in two places, a foot on a covered face, a pick out of reach, a
 step faster than the clock allows). Only the lattice, the robot geometry and
-the closed-form IK (DESIGN §5) are shared, for reach.
+the closed-form IK (`kinematics.ik`) are shared, for reach.
 
 Event schema, version 1
 -----------------------
@@ -35,6 +35,9 @@ never decrease along the log.
     ``foot`` the anchored foot: the next step moves the other foot.
 ``step-failed``
     The fields of a step; the robot is exactly as before. Only its time counts.
+``lifted``
+    ``start``, ``foot``, ``face``: after a walk the trailing (non-anchored)
+    foot lifts off ``face`` (at least ``disengage_s``); it is then free.
 ``picked``
     ``start``, ``block``, ``cell`` (where it lay loose), ``stance`` (the
     anchored face), ``foot`` (the non-anchored foot; a face it was docked on
@@ -83,7 +86,7 @@ from ..lattice import Cell, Direction, Face
 SCHEMA_VERSION = 1
 TIME_TOL_S = 1e-6
 """s: slack on every timing comparison (the executor rounds times to 1 us)."""
-ACTIONS = frozenset({"step", "step-failed", "picked", "placed", "handed-off"})
+ACTIONS = frozenset({"step", "step-failed", "lifted", "picked", "placed", "handed-off"})
 """Events that occupy a robot from ``start`` to ``t``."""
 
 
@@ -335,6 +338,8 @@ class _Replay:
                 least = self.step_s - (0.0 if docked else self.disengage_s)
             else:
                 least = self.engage_s + (self.disengage_s if docked else 0.0)
+        elif name == "lifted":
+            least = self.disengage_s
         else:
             least = self.engage_s + self.disengage_s
         if t - start < least - TIME_TOL_S:
@@ -388,6 +393,18 @@ class _Replay:
 
     def step_failed(self, t: float, rid: int, ev: dict) -> None:
         """The robot is as before: only its time (already checked) counts."""
+
+    def lifted(self, t: float, rid: int, ev: dict) -> None:
+        """The trailing foot lifts off ``face`` after a walk: the robot stands on its anchored foot."""
+        robot = self.robots[rid]
+        foot, face = int(_field(ev, "foot")), _face(_field(ev, "face"))
+        if foot == robot.anchor_foot:
+            self.flag(t, f"robot {rid} lifts foot {foot} off {face}, but that is its anchored foot")
+        elif robot.docked.get(foot) != face:
+            now = robot.docked.get(foot)
+            self.flag(t, f"robot {rid} lifts foot {foot} off {face}, but that foot is "
+                         f"{'free' if now is None else f'docked on {now}'}")
+        self.undock(rid, foot)
 
     def picked(self, t: float, rid: int, ev: dict) -> None:
         robot = self.robots[rid]
@@ -497,6 +514,7 @@ _HANDLERS = {
     "fed": _Replay.fed,
     "step": _Replay.step,
     "step-failed": _Replay.step_failed,
+    "lifted": _Replay.lifted,
     "picked": _Replay.picked,
     "placed": _Replay.set_down,
     "handed-off": _Replay.set_down,

@@ -62,8 +62,9 @@ class RobotTimes:
 
 @dataclass(frozen=True)
 class StudyRun:
-    """One plan + simulation. ``makespan_s`` in simulated seconds, ``steps`` the inching steps of
-    all robots together, ``wall_s`` the real time of planning and simulating."""
+    """One plan + simulation. ``success``: the run completed and its event log replays clean
+    (`replay`); ``makespan_s`` in simulated seconds, ``steps`` the inching steps of all robots
+    together, ``wall_s`` the real time of planning and simulating."""
 
     robots: int
     seed: int
@@ -249,6 +250,7 @@ def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4)
     """
     from ..planning import plan_construction
     from ..site import Site
+    from .replay import replay
 
     if isinstance(structure, str):
         name = name or structure
@@ -264,9 +266,11 @@ def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4)
         plan = plan_construction(structure, site=Site.default(structure, n, margin=margin, seed=seed),
                                  claim=claim, name=name)
         res = simulate(plan, config=replace(config, seed=seed))
+        audit = replay(res.events)  # a run counts as a success only if its log replays clean
         per_robot = tuple(RobotTimes(int(r["id"]), tuple(float(r[b]) for b in BEHAVIOURS), int(r["steps"]),
                                      int(r["ferried"])) for r in res.robots)
-        run = StudyRun(n, seed, res.success, res.failure, res.blocks_placed, res.blocks_required,
+        run = StudyRun(n, seed, res.success and audit.ok, res.failure or audit.first(), res.blocks_placed,
+                       res.blocks_required,
                        float(res.makespan_s), res.steps, time.perf_counter() - wall, per_robot)
         log.info("%s: %d robots, seed %d: %s, makespan %.0f s, %d steps", name, n, seed,
                  "done" if run.success else f"FAILED ({run.failure})", run.makespan_s, run.steps)

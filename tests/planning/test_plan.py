@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections import defaultdict
 
 import networkx as nx
@@ -20,14 +21,24 @@ from lattice_strategies import structures as random_structures
 
 from smac_opt import structures
 from smac_opt.design import InchwormGeometry
-from smac_opt.errors import InvalidInputError, UnachievableStructureError
+from smac_opt.errors import InfeasiblePlanError, InvalidInputError, UnachievableStructureError
 from smac_opt.formats import read_npy
-from smac_opt.lattice import Direction, Structure
+from smac_opt.kinematics import Dock
+from smac_opt.kinematics.docking import Carry
+from smac_opt.kinematics.ik import solve_ik_docks
+from smac_opt.lattice import Direction, Face, Structure
 from smac_opt.planning import ConstructionPlan, Site, is_achievable, plan_construction
 
 
-def replay(plan: ConstructionPlan, blueprint: Structure) -> dict:
+def ik_reaches(geometry: InchwormGeometry, stance: Face, grip: Face) -> bool:
+    """Some dowel yaw docks a held block's male face on ``grip`` from ``stance`` (analytic IK)."""
+    res = solve_ik_docks(geometry, Dock(stance, 0), [Dock(grip, yaw) for yaw in range(4)], carrying=Carry.TIP)
+    return any(r.reachable for r in res)
+
+
+def replay(plan: ConstructionPlan, blueprint: Structure, geometry: InchwormGeometry | None = None) -> dict:
     """Execute ``plan`` in ``seq`` order, asserting every rule; returns counts."""
+    geometry = geometry or InchwormGeometry.paper()
     fl = plan.site.floor
     cells = set(blueprint.cells)
     built: set = set()
@@ -52,10 +63,9 @@ def replay(plan: ConstructionPlan, blueprint: Structure) -> dict:
         assert f.direction is Direction.PZ and solid(f.cell), t
         assert not occupied(f.facing_cell), f"stance covered: {t}"
         assert all(g != f for r, g in stance.items() if r != t.robot), f"shared face: {t}"
-        if t.in_reach and t.cell is not None:
-            top = np.array(t.cell, float) + (0.5, 0.5, 1.0)
-            foot = np.array(f.cell, float) + (0.5, 0.5, 1.0)
-            assert np.linalg.norm(top - foot) <= plan.reach_radius + 1e-9, t
+        if t.cell is not None:  # the grip, by the closed-form IK alone (no planner code)
+            grip = t.attach if t.kind == "place" else Face((t.cell[0], t.cell[1], t.cell[2] - 1), Direction.PZ)
+            assert t.in_reach and ik_reaches(geometry, f, grip), f"grip out of reach: {t}"
         stance[t.robot] = f
         counts[(t.kind, t.purpose)] += 1
         if t.kind == "move":
@@ -138,12 +148,39 @@ def test_pyramid_plan_with_the_paper_numbers():
     assert plan.summary()["out_of_reach"] == 0
 
 
-@pytest.mark.parametrize("name", ["plane", "temple", "castle", "arch", "bridge", "stairs", "tower", "cube"])
+@pytest.mark.parametrize("name", ["plane", "castle", "stairs", "cube"])
 def test_builtin_plans_replay(name):
     s = structures.get(name)
     plan = plan_construction(s, 3, claim="optimal", divisions="graph", name=name)
     replay(plan, s)
     check_structure_of_plan(plan)
+
+
+# The paper's robot (B = C = 1.506 L, 3.0-cell reach) cannot set the third block of a 1x1 pillar
+# from the floor (3.16 L between the ankles), nor carry a block up a sheer wall 4 blocks high, nor
+# hold a block sideways far enough out to attach a roof or deck overhang: refused at plan time.
+@pytest.mark.parametrize("name, cell", [("arch", [0, 0, 2]), ("tower", [1, 1, 4]), ("temple", [6, 3, 4]),
+                                        ("bridge", [9, 1, 2])])
+def test_builtins_the_paper_robot_cannot_build_are_refused_at_plan_time(name, cell):
+    with pytest.raises(InfeasiblePlanError, match=re.escape(f"at {cell}")) as info:
+        plan_construction(structures.get(name), 3, claim="optimal", divisions="graph", name=name)
+    assert info.value.cells == (tuple(cell),)
+    assert "out_of_reach" in str(info.value) or "outside_leg_plane" in str(info.value)
+
+
+@pytest.mark.parametrize("name", ["arch", "temple"])
+def test_the_smac_code_robot_builds_them(name):
+    """B = C = 2.143 L (the SMAC authors' robot code) reaches the pillar tops and the roof overhangs."""
+    s, g = structures.get(name), InchwormGeometry.smac_code()
+    plan = plan_construction(s, 3, claim="optimal", divisions="graph", name=name, geometry=g)
+    replay(plan, s, g)
+
+
+def test_even_the_smac_code_robot_cannot_carry_a_block_up_a_sheer_tower():
+    # it carries a block over climbs of up to 6 blocks (the paper's robot: 3), so the 2x2 tower
+    # gets 7 layers; the 8th would need the block carried up a 7-block wall
+    with pytest.raises(InfeasiblePlanError, match=re.escape("[1, 1, 7]") + ".*no carrying route"):
+        plan_construction(structures.tower(), 3, divisions="graph", geometry=InchwormGeometry.smac_code())
 
 
 def test_longer_links_give_fewer_divisions():
@@ -153,7 +190,7 @@ def test_longer_links_give_fewer_divisions():
     plan = plan_construction(s, 3, geometry=InchwormGeometry.smac_code(), divisions="graph")
     assert plan.max_division_size == 61 and plan.reach_radius == pytest.approx(4.286)
     assert sum(len(layer.divisions) for layer in plan.layers) == 13                   # 16 with the paper's links
-    replay(plan, s)
+    replay(plan, s, InchwormGeometry.smac_code())
     check_structure_of_plan(plan)
 
 
@@ -184,7 +221,7 @@ def test_several_feeds_share_the_work():
 
 
 def test_json_round_trip_and_determinism():
-    s = structures.temple()
+    s = structures.pyramid(base=6, steps=2)
     a = plan_construction(s, 3, divisions="graph", seed=7)
     back = ConstructionPlan.from_json(a.to_json())
     assert back == a
@@ -217,17 +254,28 @@ def test_bad_options():
 @settings(max_examples=20, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(random_structures(max_side=5).filter(is_achievable))
 def test_random_achievable_structures_plan_and_replay(s):
-    plan = plan_construction(s, 2, divisions="graph")
+    """Each achievable structure is planned and replays, or is refused naming one of its cells."""
+    try:
+        plan = plan_construction(s, 2, divisions="graph")
+    except InfeasiblePlanError as exc:
+        assert len(exc.cells) == 1 and exc.cells[0] in s and ("grip" in str(exc) or "walk" in str(exc))
+        return
     replay(plan, s)
     check_structure_of_plan(plan)
 
 
-@pytest.mark.parametrize("entry", blueprint_entries() or [None], ids=lambda e: e["name"] if e else "absent")
-def test_blueprint_plans(entry, blueprint_dir):
+# the rest of the blueprints (StairwayToHeaven, sofa, temple: 30-40 s each) are in benchmarks/buildable.py
+@pytest.mark.parametrize("name", ["bed", "empire", "castle"])
+def test_blueprint_plans(name, blueprint_dir):
+    entry = next(e for e in blueprint_entries() if e["name"] == name)
     s = read_npy(blueprint_dir / entry["file"], up_axis=entry["up_axis"])
     if not is_achievable(s):
         with pytest.raises(UnachievableStructureError):
             plan_construction(s, 4, name=entry["name"])
+        return
+    if name == "empire":  # a 13-block sheer wall (column heights 6 -> 19): no robot carries a block up it
+        with pytest.raises(InfeasiblePlanError, match="no carrying route"):
+            plan_construction(s, 4, divisions="graph", name=entry["name"])
         return
     plan = plan_construction(s, 4, divisions="graph", name=entry["name"])
     assert plan.blocks == entry["blocks"]

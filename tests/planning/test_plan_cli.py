@@ -28,13 +28,19 @@ def test_plan_json_is_a_loadable_plan():
 
 def test_plan_table_plot_and_save(tmp_path):
     png, saved = tmp_path / "p" / "plan.png", tmp_path / "plan.json"
-    result = run("plan", "temple", "--robots", "2", "--feed", "-1,-1", "--feed", "7,5",
+    result = run("plan", "castle", "--robots", "2", "--feed", "-1,-1", "--feed", "9,9",
                  "--plot", png, "--save", saved)
     assert result.exit_code == 0, result.output
-    assert "temple: 100 blocks, 2 robots" in result.stdout and "tasks" in result.stdout
+    assert "castle: 152 blocks, 2 robots" in result.stdout and "tasks" in result.stdout
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     plan = ConstructionPlan.from_json(saved.read_text())
-    assert plan.site.feeds == ((-1, -1), (7, 5))
+    assert plan.site.feeds == ((-1, -1), (9, 9))
+
+
+def test_a_structure_the_robot_cannot_build_is_refused_at_plan_time_with_exit_1():
+    result = run("plan", "tower", "--robots", "2")
+    assert result.exit_code == 1 and len(result.stderr.strip().splitlines()) == 1
+    assert "block 16 at [1, 1, 4]" in result.stderr or "at [0, 0, 4]" in result.stderr
 
 
 def test_unachievable_structure_exits_1_naming_the_cells():

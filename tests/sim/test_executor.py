@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 
 import pytest
@@ -12,6 +13,7 @@ from smac_opt.lattice import Face
 from smac_opt.navigation import FaceGraph, FaceStar
 from smac_opt.planning import plan_construction
 from smac_opt.sim import Faults, SimConfig, Simulation, simulate
+from smac_opt.sim.ledger import Whereabouts
 from smac_opt.site import Site
 
 
@@ -24,26 +26,52 @@ def test_one_block_trace_is_exact():
     (start,) = plan.site.robot_starts
     assert start == Face.parse("1,0,-1,+z") and plan.site.homes == ((-1, -1, -1),)
     r = simulate(plan)
-    # Update: query + reply over 3 floor hops to the home block at 0.5 s each = 3 s;
-    # pick and place: one 20 s engage and one 10 s disengage each
-    assert [(e["t"], e["event"]) for e in r.events] == [(0.0, "fed"), (33.0, "picked"), (66.0, "placed"),
-                                                        (66.0, "done")]
+    # the log starts with the site; Update: query + reply over 3 floor hops to the home block at
+    # 0.5 s each = 3 s; pick and place from the start face: one 20 s engage and one 10 s disengage each
+    assert r.events[0]["event"] == "site" and r.events[0]["blueprint"] == [[0, 0, 0]]
+    assert [(e["t"], e["event"]) for e in r.events[1:]] == [(0.0, "fed"), (33.0, "picked"), (66.0, "placed"),
+                                                            (66.0, "done")]
+    picked, placed = r.events[2], r.events[3]
+    assert (picked["start"], picked["cell"], picked["stance"], picked["foot"]) == (3.0, [-1, -1, 0], "1,0,-1,+z", 2)
+    assert (placed["start"], placed["attach"], placed["foot"]) == (36.0, "0,0,-1,+z", 2)
     assert r.robots[0]["Update"] == 6.0 and r.robots[0]["Build"] == 60.0 and r.makespan_s == 66.0
     assert r.success and r.lower_bound_s == 60.0
 
 
-def test_moves_take_the_face_star_steps_at_40_s():
+def test_steps_are_timed_by_the_paper_and_walks_end_on_one_foot():
     s = structures.plane(3, 1)
-    plan = plan_for(s, 1)
-    r = simulate(plan)
-    moves = [e for e in r.events if e["event"] == "moved"]
-    assert moves, "the robot had to walk"
+    r = simulate(plan_for(s, 1))
+    steps = [e for e in r.events if e["event"] == "step"]
+    assert steps and r.steps == len(steps)
+    for e in steps:  # 40 s a step; 30 s when the moving foot starts free (nothing to disengage)
+        assert e["t"] - e["start"] == (30.0 if e["from"] is None else 40.0), e
+    lifts = [e for e in r.events if e["event"] == "lifted"]
+    walks = [e for e in r.events if e["event"] == "moved"]
+    assert len(lifts) == len(walks) > 0 and all(e["t"] - e["start"] == 10.0 for e in lifts)
     # the first walk happens before anything is built: Face* on the bare floor, checked independently
-    first = next(t for t in plan.tasks() if t.stance != plan.site.robot_starts[0])
-    steps = FaceStar(FaceGraph(None, plan.site.floor)).path(plan.site.robot_starts[0], first.stance).inching
-    assert moves[0]["steps"] == steps
-    assert r.steps == sum(m["steps"] for m in moves)
-    assert r.robots[0]["Move"] + r.robots[0]["Build"] == pytest.approx(40.0 * r.steps + 60.0 * 3)
+    first = walks[0]
+    path = FaceStar(FaceGraph(None, plan_for(s, 1).site.floor)).path(plan_for(s, 1).site.robot_starts[0],
+                                                                      Face.parse(first["to"]))
+    assert first["steps"] == path.inching
+    robot = r.robots[0]
+    handling = 30.0 * 2 * 3
+    assert robot["Move"] + robot["Build"] == pytest.approx(
+        sum(e["t"] - e["start"] for e in steps) + 10.0 * len(lifts) + handling)
+
+
+def test_carrying_walks_end_with_the_empty_foot_anchored():
+    # the issue: with one robot, 155 of 293 carrying walks had an odd number of steps and ended
+    # with the block docked on the stance, yet the robot placed from there
+    r = simulate(plan_for(structures.pyramid(base=6, steps=2), 1))
+    carrying = [e for e in r.events if e["event"] == "step" and e["carrying"] is not None]
+    assert carrying and r.success
+    walks: dict = {}
+    for e in carrying:
+        walks.setdefault(e["carrying"], []).append(e)
+    for block, steps in walks.items():
+        placed = next(e for e in r.events if e["event"] in ("placed", "handed-off") and e["block"] == block
+                      and e["t"] > steps[-1]["t"])
+        assert placed["foot"] == steps[0]["carry_foot"] != steps[-1]["foot"]  # the last step moved the empty foot
 
 
 def test_behaviour_times_add_up_for_one_robot():
@@ -145,3 +173,46 @@ def test_the_bed_blueprint_is_built_by_four_robots(blueprint_dir):
     bed = read_npy(blueprint_dir / "bed.npy", up_axis=2)
     r = simulate(plan_construction(bed, site=Site.default(bed, 4), divisions="graph"))
     assert r.success and r.blocks_placed == len(bed) == 222 and not r.violations
+
+
+def test_a_broken_invariant_ends_the_run_naming_it():
+    plan = plan_for(structures.plane(2, 1), 1)
+    sim = Simulation(plan)
+    target = next(t.cell for t in sim.tasks if t.kind == "place")
+    sim.ledger.placed[target] = 99          # someone else's block is already in the first target cell
+    sim.ledger.where[99] = Whereabouts("placed", target)
+    r = sim.run()
+    assert not r.success and r.blocks_placed == 0
+    assert f"sets a block into {list(target)}, where block 99 is placed" in r.failure
+
+
+def test_a_grip_out_of_reach_is_refused_when_it_would_be_done():
+    plan = plan_for(structures.plane(1, 1), 1)
+    sim = Simulation(plan)
+    robot = sim.robots[0]
+    pick = robot.tasks[0]
+    # (1, 1) is 2.83 cells across from the fed block at (-1, -1); its top face is 1 up: the ankles
+    # would be 3.2 cells apart, beyond B + C = 3.01 cells
+    far = Face.parse("1,1,-1,+z")
+    robot.tasks[0] = dataclasses.replace(pick, stance=far)
+    r = sim.run()
+    assert "cannot pick block 0 at [-1, -1, 0] from 1,1,-1,+z" in r.failure and "out_of_reach" in r.failure
+
+
+@pytest.mark.parametrize("structure, robots, stop", [("pyramid", 4, "robot=1@600"), ("pyramid", 4, "robot=0@40000"),
+                                                     ("plane", 2, "robot=1@3000")])
+def test_a_stopped_robot_is_replaced_and_the_build_completes(structure, robots, stop):
+    # the issue: each of these deadlocked (orphaned tasks went behind the heir's later-round tasks)
+    s = structures.get(structure)
+    faults = Faults.parse(stop)
+    r = simulate(plan_for(s, robots), faults=faults)
+    assert r.success and r.blocks_placed == len(s), r.failure
+    (rid, at), = faults.robot_stops
+    stopped = next(e for e in r.events if e["event"] == "robot-stopped")
+    assert stopped["robot"] == rid and stopped["t"] >= at and stopped["tasks"] > 0
+    assert not [e for e in r.events if e["robot"] == rid and e["t"] > stopped["t"] and e["event"] != "done"]
+    heir = stopped["reassigned_to"]
+    assert any(e["robot"] == heir and e["event"] == "placed" and e["t"] > stopped["t"] for e in r.events)
+    if structure == "pyramid":  # blocks cross two or more hand-offs, each picked where it was left
+        handed = Counter(e["block"] for e in r.events if e["event"] == "handed-off")
+        assert max(handed.values()) >= 2
