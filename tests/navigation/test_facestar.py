@@ -186,7 +186,7 @@ def test_weighted_search_is_bounded_suboptimal():
     assert best.cost <= fast.cost <= 2.0 * best.cost  # weighted A*: within the weight of the optimum
     assert fast.expansions <= best.expansions
     revalidate(s, fast)
-    with pytest.raises(InvalidInputError, match="weight must be >= 1"):
+    with pytest.raises(InvalidInputError, match="weight must be a finite number >= 1"):
         fs.path(FLOOR(-1, -1), FLOOR(10, 10), weight=0.5)
 
 
