@@ -129,3 +129,29 @@ def simulate_cmd(
             console.print(f"wrote {out / 'summary.json'}, {out / 'events.jsonl'}, {out / 'run.png'}")
     if not result.success:
         raise typer.Exit(1)
+
+
+@app.command("replay")
+def replay_cmd(
+    log: Annotated[Path, typer.Argument(help="events.jsonl of a run (or the folder `smac simulate --out` wrote).")],
+    no_reach: Annotated[bool, typer.Option("--no-reach", help="Skip the IK reach checks (faster).")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Re-check a run from its event log alone: block ledger, feet and faces, grips, step times.
+    Exit 0 when the log is clean, 1 with the first violation named."""
+    from ..sim import replay_file
+
+    path = log / "events.jsonl" if log.is_dir() else log
+    if not path.is_file():
+        raise InvalidInputError(f"no event log at {path}")
+    report = replay_file(path, check_reach=not no_reach)
+    if json_out:
+        emit_json({"ok": report.ok, "placed": report.placed, "required": report.required,
+                   "makespan_s": report.makespan_s, "steps": report.steps, "violations": list(report.violations)})
+    else:
+        console.print(f"{path}: {'clean' if report.ok else 'NOT clean'}: {report.placed}/{report.required} blocks "
+                      f"placed, {report.steps} steps, {report.makespan_s / 3600:.2f} h")
+        for v in report.violations[:10]:
+            console.print(f"  [red]{v}[/red]")
+    if not report.ok:
+        raise typer.Exit(1)

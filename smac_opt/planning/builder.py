@@ -26,7 +26,7 @@ from collections.abc import Collection, Iterable, Mapping, Sequence
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, NoPathError
 from ..kinematics.docking import Foot
-from ..lattice import Cell, Direction, Face
+from ..lattice import Cell, Face
 from ..navigation.navigator import Navigation
 from ..navigation.worksite import Worksite, top_face
 from ..site import Column, Site
@@ -56,7 +56,6 @@ class TaskBuilder:
         self.tasks: list[Task] = []
         self.blocks = 0
         self.layer = 0
-        self.relays = 0
         self.remaining: set[Cell] = set()
         self.claim: dict[int, int] = {}                       # robot -> division id (this round)
         self.homes: dict[int, tuple[frozenset[Cell], Cell]] = {}   # division id -> (cells, centre)
@@ -130,7 +129,7 @@ class TaskBuilder:
         if park:
             candidates = self.stances.nearest(robot, target, avoid=avoid, remaining=self.remaining, park=True)
         else:
-            candidates = [f for f in self._ranked(robot, target, avoid)]
+            candidates = self._ranked(robot, target, avoid)
         found = self._reach(robot, candidates, None, False, Counter(), tries=WALK_TRIES)
         if found is None:
             col = self._column(robot)
@@ -200,40 +199,40 @@ class TaskBuilder:
                ) -> tuple[Face, Navigation | None]:
         """Carry the block to a free terrace cell X, leave it there, walk empty to a stance S that
         both picks X and places ``cell``, pick it up again; returns S (the caller places from it)."""
-        budget = [RELAY_TRIES]
+        budget = RELAY_TRIES
         failure: Counter = Counter()
         for stance in self._ranked(robot, cell):
+            if budget <= 0:
+                break
             if self.work.grip(stance, attach, holding=True) is not None:
                 continue
-            for x in self._terraces(robot, stance, cell):
+            for x in self._terraces(stance, cell):
+                if budget <= 0:
+                    break
                 if self.work.grip(stance, top_face(x), holding=False) is not None:
                     continue
-                drop = self._reach(robot, self._ranked(robot, x, avoid={(cell[0], cell[1])}),
-                                   top_face((x[0], x[1], x[2] - 1)), True, failure, tries=2)
-                budget[0] -= 2 if drop is None else 1
-                if drop is not None:
-                    self._emit(robot, "place", "handoff", drop[0], drop[1], cell=x,
-                               attach=top_face((x[0], x[1], x[2] - 1)), block=block)
-                    self.state.put(x, top_face((x[0], x[1], x[2] - 1)), loose=True, block=block)
-                    self.work.add(x, loose=True, block=block)
-                    del self.holding[robot]
-                    nav = self._walk(robot, stance)
-                    if isinstance(nav, str):  # the drop stance is a dead end: this relay does not work
-                        raise InfeasiblePlanError(f"block {block} at {list(cell)}: relay over {list(x)} "
-                                                  f"failed ({nav})", [cell])
-                    self._emit(robot, "move", "relay", stance, nav)
-                    self.pick(robot, x, "handoff", block, found=(stance, None))
-                    self.relays += 1
-                    return stance, None
-                if budget[0] <= 0:
-                    break
-            if budget[0] <= 0:
-                break
+                below = top_face((x[0], x[1], x[2] - 1))
+                drop = self._reach(robot, self._ranked(robot, x, avoid={(cell[0], cell[1])}), below, True,
+                                   failure, tries=2)
+                budget -= 2 if drop is None else 1
+                if drop is None:
+                    continue
+                self._emit(robot, "place", "handoff", drop[0], drop[1], cell=x, attach=below, block=block)
+                self.state.put(x, below, loose=True, block=block)
+                self.work.add(x, loose=True, block=block)
+                del self.holding[robot]
+                nav = self._walk(robot, stance)
+                if isinstance(nav, str):  # the drop stance is a dead end: this relay does not work
+                    raise InfeasiblePlanError(f"block {block} at {list(cell)}: relay over {list(x)} "
+                                              f"failed ({nav})", [cell])
+                self._emit(robot, "move", "relay", stance, nav)
+                self.pick(robot, x, "handoff", block, found=(stance, None))
+                return stance, None
         reasons.update(failure)
         raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry it to no "
                                   f"stance that grips it, and no terrace relays it ({_reasons(reasons)})", [cell])
 
-    def _terraces(self, robot: int, stance: Face, cell: Cell) -> list[Cell]:
+    def _terraces(self, stance: Face, cell: Cell) -> list[Cell]:
         """Free column tops in the reach window of ``stance``, highest first: where a relayed
         block may lie (never a cell still to build, a feed, a pivot, a face a robot stands on)."""
         st = self.state

@@ -4,10 +4,10 @@ Paper §IV-A ("Block placement"): after the first block of a division is
 placed at its centre, the inchworm climbs onto it and "acts as a fixed-base
 robot arm, pivoting around the block to place additional blocks". A division
 is therefore the set of cells the robot reaches from that one anchor without
-inching. This module derives that set from `InchwormGeometry`; it is the only
-place in planning that knows the reach, so it can later be switched to the
-kinematics reachability map (``smac_opt.kinematics``, in progress) without
-touching the division, ferry or placement code.
+inching. This module derives that set from `InchwormGeometry`: it sizes the
+divisions and ranks candidate stances. Whether a grip is really possible from
+a stance (the held block, its attachment, collisions) is decided by the
+kinematics when the plan is made (`builder`, `navigation.Worksite.grip`).
 """
 
 from __future__ import annotations

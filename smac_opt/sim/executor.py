@@ -44,7 +44,7 @@ import simpy
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
-from ..lattice import Cell, Direction, Face
+from ..lattice import DIRECTIONS, Cell, Direction, Face, offset
 from ..navigation.worksite import Worksite, top_face
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
@@ -267,8 +267,6 @@ class Simulation:
 
     @staticmethod
     def _faces_into(cell: Cell) -> list[Face]:
-        from ..lattice import DIRECTIONS, offset
-
         return [Face(offset(cell, d), d.opposite) for d in DIRECTIONS]
 
     # ---- a robot -----------------------------------------------------------------------------------

@@ -13,7 +13,6 @@ import re
 from collections import defaultdict
 
 import networkx as nx
-import numpy as np
 import pytest
 from conftest import blueprint_entries
 from hypothesis import HealthCheck, given, settings

@@ -34,3 +34,25 @@ def test_bad_options_exit_2_with_one_line():
         assert r.exit_code == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1
     r = runner.invoke(app, ["simulate", "upside-down-l", "--robots", "1"])
     assert r.exit_code == 1 and "not achievable" in r.stderr
+
+
+def test_replay_re_checks_a_run_from_its_log_and_names_the_first_violation(tmp_path):
+    r = runner.invoke(app, ["simulate", "stairs", "--robots", "2", "--out", str(tmp_path), "--json"])
+    assert r.exit_code == 0 and json.loads(r.stdout)["replay"] == {"ok": True, "first_violation": None}
+    ok = runner.invoke(app, ["replay", str(tmp_path), "--json"])
+    report = json.loads(ok.stdout)
+    assert ok.exit_code == 0 and report["ok"] and report["placed"] == report["required"] == 20
+    lines = (tmp_path / "events.jsonl").read_text().splitlines()
+    first_pick = next(k for k, line in enumerate(lines) if '"event": "picked"' in line)
+    block = json.loads(lines[first_pick])["block"]
+    tampered = tmp_path / "tampered.jsonl"  # the log forgets a pick: the block is then placed from a feed
+    tampered.write_text("\n".join(lines[:first_pick] + lines[first_pick + 1:]) + "\n")
+    bad = runner.invoke(app, ["replay", str(tampered)])
+    assert bad.exit_code == 1 and f"block {block}" in bad.stdout and "NOT clean" in bad.stdout
+
+
+def test_a_plan_the_robot_cannot_do_exits_1_before_simulating():
+    r = runner.invoke(app, ["simulate", "arch", "--robots", "1"])
+    assert r.exit_code == 1 and "block 4 at [0, 0, 2]" in r.stderr and "out_of_reach" in r.stderr
+    r = runner.invoke(app, ["simulate", "arch", "--robots", "1", "--links", "smac-code", "--json"])
+    assert r.exit_code == 0 and json.loads(r.stdout)["blocks_placed"] == 11
