@@ -216,3 +216,13 @@ def test_a_stopped_robot_is_replaced_and_the_build_completes(structure, robots, 
     if structure == "pyramid":  # blocks cross two or more hand-offs, each picked where it was left
         handed = Counter(e["block"] for e in r.events if e["event"] == "handed-off")
         assert max(handed.values()) >= 2
+
+
+def test_ompl_timing_charges_each_planned_motion_plus_the_gripper():
+    r = simulate(plan_for(structures.plane(3, 1), 1), config=SimConfig(timing="ompl"))
+    steps = [e for e in r.events if e["event"] == "step"]
+    assert r.success and steps
+    for e in steps:  # OMPL motion (joint speed 30 deg/s: seconds, not zero) + 20 s engage (+ 10 s disengage)
+        gripper = 20.0 + (10.0 if e["from"] is not None else 0.0)
+        assert gripper + 0.5 < e["t"] - e["start"] < gripper + 120.0, e
+    assert len({round(e["t"] - e["start"], 3) for e in steps}) > 1  # motions differ, unlike the paper's 40 s
