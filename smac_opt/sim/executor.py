@@ -160,7 +160,7 @@ class Simulation:
         self.nav_wall_s = 0.0
         self.finished_at = 0.0
         self._round_of, self._round_builds = _rounds(plan, self.tasks)
-        self._before = _earlier_on_same_face(self.tasks)
+        self._before = _earlier_on_same_cells(self.tasks)
         self._round_placed: dict[int, int] = defaultdict(int)
         self._progress = None
 
@@ -375,11 +375,14 @@ class Simulation:
                 and self.work.standable(face))
 
     def _move(self, ctx):
-        """Walk to the stance; on no path (robots or loose blocks in the way), wait for the site to
+        return (yield from self._walk_to(ctx.robot, ctx.robot.task.stance))
+
+    def _walk_to(self, r: Robot, goal: Face, max_retries: int | None = None):
+        """Walk to ``goal``; on no path (robots or loose blocks in the way), wait for the site to
         change and plan again; a step whose face another foot took meanwhile re-plans the rest."""
-        r, goal = ctx.robot, ctx.robot.task.stance
+        max_retries = self.config.max_retries if max_retries is None else max_retries
         ompl = self.config.timing == "ompl"
-        retries = 0
+        retries, pending = 0, None      # pending: the planned step a broken-off walk stopped before
         while not r.at(goal):
             holder = self.docked.get(goal, r.id)
             if holder != r.id:  # wait for the robot on the stance to leave (a finished one makes way)
@@ -392,22 +395,51 @@ class Simulation:
                 nav = self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
                                      start_source=r.trailing, occupied=self._others(r), motions=ompl)
             except NoPathError as exc:
+                if pending is not None and pending[0].anchor == r.face and pending[0].source == r.trailing:
+                    # mid-walk, the only way on is the step planned before: wait until it is free
+                    r.waiting_for = f"face {pending[0].target} for the next step"
+                    while not self._can_dock(r, pending[0].target):
+                        yield self._change
+                    yield from self._step(r, *pending)
+                    pending = None
+                    continue
                 retries += 1
                 r.waiting_for = f"a path to {goal} ({exc})"
                 self.log(r.id, "no-path", goal=str(goal), attempt=retries)
-                if retries > self.config.max_retries:
+                if retries > max_retries:
                     return False
                 yield self._change | self.env.timeout(self.config.retry_wait_s)
                 continue
             self.nav_wall_s += nav.wall_s
             motions = nav.motions if ompl else [None] * nav.path.inching
+            pending = None
             for step, motion in zip(nav.path.steps, motions):
                 if not (yield from self._until_dockable(r, step.target)):
+                    pending = (step, motion, nav)
                     break  # a block covers the face now, or its robot stays: plan again from here
                 yield from self._step(r, step, motion, nav)
             self.log(r.id, "moved", to=str(r.face), steps=nav.path.inching)
         yield from self._lift_trailing(r)
         return True
+
+    def _regrip(self, r: Robot, t: Task, target: Face):
+        """The planned stance no longer grips (blocks placed since, out of plan order, are in the
+        way): walk to the nearest other top face that does, if one can be reached. True on success."""
+        fl, (tx, ty, _) = self.plan.site.floor, t.cell
+        spots = sorted((max(abs(x - tx), abs(y - ty)), abs(x - tx) + abs(y - ty), x, y)
+                       for x in range(tx - 3, tx + 4) for y in range(ty - 3, ty + 4)
+                       if (x, y) in fl and (x, y) != (tx, ty) and (x, y) not in self.plan.site.feeds)
+        for *_, x, y in spots:
+            face = Face((x, y, int(self.work.heights[x - fl.x0, y - fl.y0]) - 1), Direction.PZ)
+            if face == r.face or not self._can_dock(r, face) or face in self.docked:
+                continue
+            if self.work.grip(face, target, holding=t.kind == "place") is not None:
+                continue
+            self.log(r.id, "regrip", stance=str(face), planned=str(t.stance))
+            if (yield from self._walk_to(r, face, max_retries=1)) and \
+                    self.work.grip(r.face, target, holding=t.kind == "place", foot=r.foot) is None:
+                return True
+        return False
 
     def _until_dockable(self, r: Robot, face: Face):
         """True once ``face`` can be docked on; a robot on it is waited for (it is passing by, and
@@ -482,9 +514,9 @@ class Simulation:
             yield from self._until_settable(t.cell, f"robot {r.id}", r)
         target = top_face(t.cell) if t.kind == "pick" else t.attach
         why = self.work.grip(r.face, target, holding=t.kind == "place", foot=r.foot)
-        if why is not None:
+        if why is not None and not (yield from self._regrip(r, t, target)):
             raise LedgerError(f"robot {r.id} cannot {t.kind} block {t.block} at {list(t.cell)} from "
-                              f"{r.face}: {why}")
+                              f"{t.stance}: {why}")
         start = self.env.now
         if t.kind == "place":
             self.filling[t.cell] = r.id
@@ -607,20 +639,23 @@ def _rounds(plan: ConstructionPlan, tasks: list[Task]) -> tuple[dict[int, int], 
     return round_of, builds
 
 
-def _earlier_on_same_face(tasks: list[Task]) -> dict[int, tuple[int, ...]]:
-    """For each task, the last earlier task of every other robot on the same stance face.
+def _earlier_on_same_cells(tasks: list[Task]) -> dict[int, tuple[int, ...]]:
+    """For each task, the last earlier task of every other robot that used one of its cells.
 
-    Robots take a stance in plan order: a robot reaches a face only after the robots the plan
-    put there before it have done their work there. Without this, a robot that ran ahead of the
-    plan can stand where an earlier task needs to be and wait for a block that robot must place."""
-    last: dict = defaultdict(dict)                 # face -> robot -> last seq so far
+    A task uses the cell its stance face looks into (where the robot's foot is) and the cell it
+    picks from or fills. Robots use a cell in plan order: a robot takes a stance only after the
+    robots the plan put there before it have done their work, and a block is set on a face only
+    after the robot the plan had standing there has used it. Without this, a robot that ran ahead
+    of the plan can stand where an earlier task needs to be, or a hand-off can cover a stance."""
+    last: dict = defaultdict(dict)                 # cell -> robot -> last seq so far
     out: dict[int, tuple[int, ...]] = {}
     for t in tasks:
-        users = last[t.stance]
-        prior = tuple(seq for robot, seq in users.items() if robot != t.robot)
+        cells = {t.stance.facing_cell} | ({t.cell} if t.cell is not None else set())
+        prior = {seq for cell in cells for robot, seq in last[cell].items() if robot != t.robot}
         if prior:
-            out[t.seq] = prior
-        users[t.robot] = t.seq
+            out[t.seq] = tuple(sorted(prior))
+        for cell in cells:
+            last[cell][t.robot] = t.seq
     return out
 
 

@@ -186,17 +186,22 @@ def test_a_broken_invariant_ends_the_run_naming_it():
     assert f"sets a block into {list(target)}, where block 99 is placed" in r.failure
 
 
-def test_a_grip_out_of_reach_is_refused_when_it_would_be_done():
+def test_work_is_never_done_out_of_reach():
+    # the issue: tasks marked out of reach were carried out from 3.16 L away. Here the plan is
+    # tampered so the pick's stance is out of reach: the robot goes there, finds the grip fails
+    # and picks from the nearest stance the IK and collision model accept instead
     plan = plan_for(structures.plane(1, 1), 1)
     sim = Simulation(plan)
     robot = sim.robots[0]
-    pick = robot.tasks[0]
     # (1, 1) is 2.83 cells across from the fed block at (-1, -1); its top face is 1 up: the ankles
     # would be 3.2 cells apart, beyond B + C = 3.01 cells
     far = Face.parse("1,1,-1,+z")
-    robot.tasks[0] = dataclasses.replace(pick, stance=far)
+    robot.tasks[0] = dataclasses.replace(robot.tasks[0], stance=far)
     r = sim.run()
-    assert "cannot pick block 0 at [-1, -1, 0] from 1,1,-1,+z" in r.failure and "out_of_reach" in r.failure
+    assert r.success
+    regrip = next(e for e in r.events if e["event"] == "regrip")
+    picked = next(e for e in r.events if e["event"] == "picked")
+    assert regrip["planned"] == str(far) and picked["stance"] == regrip["stance"] != str(far)
 
 
 @pytest.mark.parametrize("structure, robots, stop", [("pyramid", 4, "robot=1@600"), ("pyramid", 4, "robot=0@40000"),
