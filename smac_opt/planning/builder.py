@@ -10,12 +10,14 @@ before a block is set on it.
 Plan-time feasibility: every stance is chosen among the ranked candidates of
 `StanceChooser` as the first one from which the robot can really grip the
 block (IK and collision for the grip the attachment needs) *and* that it can
-walk to with Face* (carrying the block where it carries one). When a
-carrying robot cannot get the block to any stance that places it, the block
-is relayed: the robot leaves it on a free terrace within reach of a placing
-stance, walks there empty (which climbs where carrying cannot), and picks it
-up again. A block that no candidate, hand-off or relay can place raises
-`InfeasiblePlanError` naming the cell and the reasons, at plan time.
+walk to with Face* (carrying the block where it carries one). A block that no
+candidate or hand-off can place raises `InfeasiblePlanError` naming the cell
+and the reasons, at plan time.
+
+No relay over terraces (leave the block on a ledge, climb empty, pick it up
+again): a robot can set a block at most about 2 blocks above its stance but
+carries one over climbs of 3 (the paper's links), so a ledge it could lift a
+block onto is one it could have carried the block to.
 """
 
 from __future__ import annotations
@@ -38,8 +40,6 @@ from .tasks import Task
 
 WALK_TRIES = 4
 """Candidate stances whose grip passes that are tried with Face* before giving up on a block."""
-RELAY_TRIES = 24
-"""Face* walks a relay search may spend before the block is refused."""
 
 
 class TaskBuilder:
@@ -179,7 +179,7 @@ class TaskBuilder:
 
     def place(self, robot: int, cell: Cell, purpose: str, block: int,
               found: tuple[Face, Navigation | None] | None = None) -> None:
-        """Set ``robot``'s block into ``cell`` (relayed over a terrace if it cannot be carried there)."""
+        """Set ``robot``'s block into ``cell`` from the first stance that grips it and can be reached."""
         self._clear_column((cell[0], cell[1]))
         attach = self.state.attach_face(cell)
         if attach is None:
@@ -187,67 +187,14 @@ class TaskBuilder:
         reasons: Counter = Counter()
         found = found or self._place_stance(robot, cell, attach, reasons)
         if found is None:
-            found = self._relay(robot, cell, attach, block, reasons)
+            raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry "
+                                      f"it to no stance that grips it ({_reasons(reasons)})", [cell])
         self._emit(robot, "place", purpose, found[0], found[1], cell=cell, attach=attach, block=block)
         self.state.put(cell, attach, loose=purpose == "handoff", block=block)
         self.work.add(cell, loose=purpose == "handoff", block=block)
         del self.holding[robot]
         if purpose == "build":
             self.remaining.discard(cell)
-
-    def _relay(self, robot: int, cell: Cell, attach: Face, block: int, reasons: Counter
-               ) -> tuple[Face, Navigation | None]:
-        """Carry the block to a free terrace cell X, leave it there, walk empty to a stance S that
-        both picks X and places ``cell``, pick it up again; returns S (the caller places from it)."""
-        budget = RELAY_TRIES
-        failure: Counter = Counter()
-        for stance in self._ranked(robot, cell):
-            if budget <= 0:
-                break
-            if self.work.grip(stance, attach, holding=True) is not None:
-                continue
-            for x in self._terraces(stance, cell):
-                if budget <= 0:
-                    break
-                if self.work.grip(stance, top_face(x), holding=False) is not None:
-                    continue
-                below = top_face((x[0], x[1], x[2] - 1))
-                drop = self._reach(robot, self._ranked(robot, x, avoid={(cell[0], cell[1])}), below, True,
-                                   failure, tries=2)
-                budget -= 2 if drop is None else 1
-                if drop is None:
-                    continue
-                self._emit(robot, "place", "handoff", drop[0], drop[1], cell=x, attach=below, block=block)
-                self.state.put(x, below, loose=True, block=block)
-                self.work.add(x, loose=True, block=block)
-                del self.holding[robot]
-                nav = self._walk(robot, stance)
-                if isinstance(nav, str):  # the drop stance is a dead end: this relay does not work
-                    raise InfeasiblePlanError(f"block {block} at {list(cell)}: relay over {list(x)} "
-                                              f"failed ({nav})", [cell])
-                self._emit(robot, "move", "relay", stance, nav)
-                self.pick(robot, x, "handoff", block, found=(stance, None))
-                return stance, None
-        reasons.update(failure)
-        raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry it to no "
-                                  f"stance that grips it, and no terrace relays it ({_reasons(reasons)})", [cell])
-
-    def _terraces(self, stance: Face, cell: Cell) -> list[Cell]:
-        """Free column tops in the reach window of ``stance``, highest first: where a relayed
-        block may lie (never a cell still to build, a feed, a pivot, a face a robot stands on)."""
-        st = self.state
-        sx, sy = stance.cell[0], stance.cell[1]
-        out = []
-        for dx, dy, d2 in self.stances._window:
-            col = (sx + dx, sy + dy)
-            if col not in st.floor or col in st.feeds or col in self.pivots or st.standing_on(col) \
-                    or col == (cell[0], cell[1]):
-                continue
-            x = (col[0], col[1], st.height(col))
-            if x in self.remaining or x in st.loose:
-                continue
-            out.append((-x[2], d2, x))
-        return [x for *_, x in sorted(out)]
 
     # ---- ferrying ------------------------------------------------------------
     def handoff_cells(self, u: int, s: int, ferry: FerryNetwork) -> Iterable[Cell]:

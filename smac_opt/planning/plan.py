@@ -202,7 +202,6 @@ class ConstructionPlan:
             "name": self.name, "blocks": self.blocks, "layers": len(self.layers), "robots": self.robots,
             "divisions": sum(len(layer.divisions) for layer in self.layers), "rounds": len(rounds),
             "tasks": len(tasks), "handoffs": count("place", "handoff"), "step_asides": count("move", "step-aside"),
-            "relays": count("move", "relay"),
             "out_of_reach": sum(1 for t in tasks if not t.in_reach),
             "travel_per_robot": travel, "claim_rule": self.claim_rule,
             "auction": {"max_sum": sum(r.auction.max_cost for r in rounds),

@@ -8,8 +8,6 @@ Kinds and purposes:
 * ``place`` / ``handoff``: leave the block at a hand-off cell for the next robot (ferrying);
 * ``move`` / ``disperse``: walk to the claimed division at the start of a round;
 * ``move`` / ``step-aside``: leave a face another robot is about to build on;
-* ``move`` / ``relay``: walk empty to where a block the robot left on a
-  terrace can be picked up again (it could not carry the block there);
 * ``move`` / ``make-way``: made by the simulator, not the planner: a robot
   that has finished steps off a face another robot must stand on.
 
@@ -26,7 +24,7 @@ from dataclasses import dataclass
 from ..errors import InvalidInputError
 from ..lattice import Cell, Face
 
-KINDS = {"pick": ("feed", "handoff"), "place": ("build", "handoff"), "move": ("disperse", "step-aside", "relay", "make-way")}
+KINDS = {"pick": ("feed", "handoff"), "place": ("build", "handoff"), "move": ("disperse", "step-aside", "make-way")}
 
 
 @dataclass(frozen=True)
