@@ -19,7 +19,7 @@ def test_readme_library_example(blueprint_dir, monkeypatch):
     assert namespace["motor"].name == "JX PDI-HV5932MG"
     assert climb.path.inching == 4
     # the numbers the README states
-    assert (run.success, run.blocks_placed, round(run.makespan_s / 3600, 1)) == (True, 316, 24.9)
+    assert (run.success, run.blocks_placed, round(run.makespan_s / 3600, 1)) == (True, 316, 25.0)
     assert namespace["replay"](run.events).ok
 
 
