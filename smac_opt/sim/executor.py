@@ -282,7 +282,7 @@ class Simulation:
             if robot.stop_requested and robot.carrying is None:
                 self._retire(robot)
                 return
-            robot.task = robot.tasks.pop(0)
+            robot.task = robot.tasks.pop(self._next_task(robot))
             ctx = _Ctx(self, robot)
             ok = yield from tree.run(ctx)
             if ok:
@@ -296,6 +296,16 @@ class Simulation:
         robot.done = True
         self.finished_at = max(self.finished_at, self.env.now)
         self.log(robot.id, "done")
+
+    @staticmethod
+    def _next_task(robot: Robot) -> int:
+        """Index of the task to do next: the first in plan order, but a robot holding a block first
+        sets it down (tasks merged in from a stopped robot may come earlier in plan order)."""
+        if robot.carrying is not None:
+            for k, t in enumerate(robot.tasks):
+                if t.kind == "place" and t.block == robot.carrying:
+                    return k
+        return 0
 
     def _task_behaviour(self, ctx) -> str:
         t = ctx.robot.task

@@ -231,3 +231,27 @@ def test_ompl_timing_charges_each_planned_motion_plus_the_gripper():
         gripper = 20.0 + (10.0 if e["from"] is not None else 0.0)
         assert gripper + 0.5 < e["t"] - e["start"] < gripper + 120.0, e
     assert len({round(e["t"] - e["start"], 3) for e in steps}) > 1  # motions differ, unlike the paper's 40 s
+
+
+def test_a_robot_holding_a_block_sets_it_down_before_merged_earlier_work():
+    # tasks merged in from a stopped robot can come before the carried block's placement in plan
+    # order; picking one of them first would take a second block into a full gripper
+    plan = plan_for(structures.plane(2, 1), 1)
+    pick, place = plan.tasks()[:2]
+    robot = Simulation(plan).robots[0]
+    robot.carrying = place.block
+    robot.tasks = [dataclasses.replace(pick, seq=0, block=7), dataclasses.replace(place, seq=5)]
+    assert Simulation._next_task(robot) == 1
+    robot.carrying = None
+    assert Simulation._next_task(robot) == 0
+
+
+def test_bed_with_faults_and_a_robot_stopped_mid_run(blueprint_dir):
+    # found by benchmarks: the heir of a stopped robot picked a merged block with a full gripper
+    from smac_opt.formats import read_npy
+
+    bed = read_npy(blueprint_dir / "bed.npy", up_axis=2)
+    plan = plan_construction(bed, site=Site.default(bed, 2), divisions="graph")
+    free = simulate(plan)
+    r = simulate(plan, faults=Faults(0.2, 0.05, ((0, free.makespan_s / 3),)))
+    assert r.success and r.blocks_placed == 222, r.failure
