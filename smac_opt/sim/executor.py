@@ -413,15 +413,8 @@ class Simulation:
                     yield from self._step(r, *pending)
                     pending = None
                     continue
-                r.waiting_for = f"a path to {goal} ({exc})"
-                if self._blocked_by_robots(r, goal):  # wait for them to move: no retry budget spent
-                    self.log(r.id, "no-path", goal=str(goal), why="robots in the way")
-                    for other in self.robots:     # finished robots step off toward the floor's edge
-                        if other.done and other.alive and other is not r:
-                            self._make_way(other, goal, away_from=goal)
-                    yield self._change
-                    continue
                 retries += 1
+                r.waiting_for = f"a path to {goal} ({exc})"
                 self.log(r.id, "no-path", goal=str(goal), attempt=retries)
                 if retries > max_retries:
                     return False
@@ -437,14 +430,6 @@ class Simulation:
                 yield from self._step(r, step, motion, nav)
             self.log(r.id, "moved", to=str(r.face), steps=nav.path.inching)
         yield from self._lift_trailing(r)
-        return True
-
-    def _blocked_by_robots(self, r: Robot, goal: Face) -> bool:
-        """True when a walk to ``goal`` exists once the other robots are out of the way."""
-        try:
-            self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot, start_source=r.trailing)
-        except NoPathError:
-            return False
         return True
 
     def _regrip(self, r: Robot, t: Task, target: Face):
@@ -477,17 +462,15 @@ class Simulation:
             yield self._change | self.env.timeout(deadline - self.env.now)
         return True
 
-    def _make_way(self, robot: Robot, face: Face, away_from: Face | None = None) -> None:
+    def _make_way(self, robot: Robot, face: Face) -> None:
         """A robot that has finished steps off ``face`` (another robot's stance) to the nearest top
-        face of a finished column that no one stands on or is filling (``away_from``: the farthest
-        such face from there, to clear a route)."""
+        face of a finished column that no one stands on or is filling."""
         if robot.task is not None and robot.task.purpose == "make-way":
             return
         done = {c for c in self.blueprint if c in self.placed_at}
         todo = {(c[0], c[1]) for c in self.blueprint if c not in done}
         fl, here = self.plan.site.floor, robot.face.cell
-        sign, ref = (1, here) if away_from is None else (-1, away_from.cell)
-        spots = sorted(((sign * (abs(x - ref[0]) + abs(y - ref[1])), x, y) for x, y in fl.columns()
+        spots = sorted(((abs(x - here[0]) + abs(y - here[1]), x, y) for x, y in fl.columns()
                         if (x, y) not in todo and (x, y) not in self.plan.site.feeds), key=lambda k: k[0])
         for _, x, y in spots[:12]:
             top = Face((x, y, int(self.work.heights[x - fl.x0, y - fl.y0]) - 1), Direction.PZ)
