@@ -93,6 +93,11 @@ class Worksite:
         self._loose_faces.difference_update(Face(cell, d) for d in DIRECTIONS)
         self.navigator.update(self.graph.without_block(cell))
 
+    def top_of(self, column) -> Face:
+        """The top face of a floor column: of its highest placed block, or of the floor."""
+        x, y = column
+        return Face((x, y, int(self.heights[x - self.floor.x0, y - self.floor.y0]) - 1), Direction.PZ)
+
     def standable(self, face: Face) -> bool:
         """A face a foot may dock on now: exposed, and not a loose block's."""
         return face in self.graph and face not in self._loose_faces
@@ -162,7 +167,7 @@ class Worksite:
                               f"the {climb} blocks a robot can carry a block over")
         points = []
         for col in route[LEG_COLUMNS:-1:LEG_COLUMNS]:
-            face = Face((col[0], col[1], int(h[col[0] - fl.x0, col[1] - fl.y0]) - 1), Direction.PZ)
+            face = self.top_of(col)
             if face not in blocked and self.standable(face):
                 points.append(face)
         return points + [goal]

@@ -146,7 +146,7 @@ class Simulation:
         for t in self.tasks:
             self.robots[t.robot].tasks.append(t)
         self.docked: dict[Face, int] = {r.face: r.id for r in self.robots}
-        self.filling: dict[Cell, int] = {}        # cells a robot is setting a block into right now
+        self.filling: set[Cell] = set()           # cells a robot is setting a block into right now
         self.ledger = BlockLedger()
         self.placed_at: dict[Cell, float] = {}
         self.blueprint = [t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"]
@@ -440,7 +440,7 @@ class Simulation:
                        for x in range(tx - 3, tx + 4) for y in range(ty - 3, ty + 4)
                        if (x, y) in fl and (x, y) != (tx, ty) and (x, y) not in self.plan.site.feeds)
         for *_, x, y in spots:
-            face = Face((x, y, int(self.work.heights[x - fl.x0, y - fl.y0]) - 1), Direction.PZ)
+            face = self.work.top_of((x, y))
             if face == r.face or not self._can_dock(r, face) or face in self.docked:
                 continue
             if self.work.grip(face, target, holding=t.kind == "place") is not None:
@@ -467,13 +467,12 @@ class Simulation:
         face of a finished column that no one stands on or is filling."""
         if robot.task is not None and robot.task.purpose == "make-way":
             return
-        done = {c for c in self.blueprint if c in self.placed_at}
-        todo = {(c[0], c[1]) for c in self.blueprint if c not in done}
+        todo = {(c[0], c[1]) for c in self.blueprint if c not in self.placed_at}
         fl, here = self.plan.site.floor, robot.face.cell
         spots = sorted(((abs(x - here[0]) + abs(y - here[1]), x, y) for x, y in fl.columns()
                         if (x, y) not in todo and (x, y) not in self.plan.site.feeds), key=lambda k: k[0])
         for _, x, y in spots[:12]:
-            top = Face((x, y, int(self.work.heights[x - fl.x0, y - fl.y0]) - 1), Direction.PZ)
+            top = self.work.top_of((x, y))
             if top != face and top not in self.docked and self._can_dock(robot, top):
                 robot.tasks.append(Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0))
                 robot.done = False
@@ -529,9 +528,9 @@ class Simulation:
                               f"{t.stance}: {why}")
         start = self.env.now
         if t.kind == "place":
-            self.filling[t.cell] = r.id
+            self.filling.add(t.cell)
         yield self.env.timeout(self.config.engage_s + self.config.disengage_s)
-        self.filling.pop(t.cell, None)
+        self.filling.discard(t.cell)
         data = {"start": start, "block": t.block, "cell": list(t.cell), "stance": str(r.face),
                 "foot": int(r.free_foot)}
         if t.kind == "pick":
