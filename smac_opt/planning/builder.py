@@ -60,6 +60,8 @@ class TaskBuilder:
         self.claim: dict[int, int] = {}                       # robot -> division id (this round)
         self.homes: dict[int, tuple[frozenset[Cell], Cell]] = {}   # division id -> (cells, centre)
         self.pivots: set[Column] = set()
+        self.total = len(blueprint)
+        self.refilled: dict[Column, Cell] = {}                # feed -> the operator's next block, set down
 
     # ---- context -------------------------------------------------------------
     def begin_layer(self, z: int, cells: Collection[Cell]) -> None:
@@ -79,21 +81,53 @@ class TaskBuilder:
         return self.stances.ranked(robot, target, home=cells, home_centre=centre, remaining=self.remaining,
                                    avoid=avoid)
 
-    def _walk(self, robot: int, stance: Face) -> Navigation | str:
+    def _walk(self, robot: int, stance: Face, make_way: bool = False) -> Navigation | str:
         """Face* for ``robot`` from where it stands to ``stance`` (other robots' stances blocked).
-        A robot waits and works on its anchored foot alone, so every walk starts with a free foot."""
-        others = [f for r, f in self.state.stance.items() if r != robot]
+        A robot waits and works on its anchored foot alone, so every walk starts with a free foot.
+        ``make_way``: if only other robots are in the way, they step off its route first."""
+        others = {r: f for r, f in self.state.stance.items() if r != robot}
+        foot = self.feet[robot]
+        carry = foot.other if robot in self.holding else None
+        here = self.state.stance[robot]
         try:
-            foot = self.feet[robot]
-            return self.work.walk(self.state.stance[robot], stance, start_foot=foot, occupied=others,
-                                  carry_foot=foot.other if robot in self.holding else None)
+            return self.work.walk(here, stance, start_foot=foot, occupied=others.values(), carry_foot=carry)
+        except NoPathError as exc:
+            why = f"walk: {_short(exc)}"
+        if not make_way:
+            return why
+        try:
+            free = self.work.walk(here, stance, start_foot=foot, carry_foot=carry)
+        except NoPathError:
+            return why
+        route = {col for s in free.path.steps for col in _spanned(s.anchor.cell, s.target.cell)}
+        in_way = [r for r, f in others.items() if f.cell[:2] in route]
+        if not in_way or not all(self._step_off(r, route) for r in in_way):
+            return why
+        try:
+            return self.work.walk(here, stance, start_foot=foot, occupied=self.state.stance.values(),
+                                  carry_foot=carry)
         except NoPathError as exc:
             return f"walk: {_short(exc)}"
 
+    def _step_off(self, robot: int, route: Collection[Column]) -> bool:
+        """Move idle ``robot`` off ``route`` (columns) to the nearest face nothing will be built on;
+        False when it cannot walk to one."""
+        here = self.state.stance[robot].cell
+        candidates = self.stances.nearest(robot, (here[0], here[1], here[2] + 1), avoid=route,
+                                          remaining=self.remaining, park=True)
+        found = self._reach(robot, candidates, None, False, Counter(), make_way=False)
+        if found is None:
+            return False
+        self._emit(robot, "move", "make-way", found[0], found[1])
+        return True
+
     def _reach(self, robot: int, candidates: Iterable[Face], grip: Face | None, holding: bool,
-               reasons: Counter, tries: int = WALK_TRIES) -> tuple[Face, Navigation | None] | None:
-        """The first candidate stance that grips ``grip`` (if any) and that ``robot`` can walk to."""
+               reasons: Counter, tries: int = WALK_TRIES, make_way: bool = True
+               ) -> tuple[Face, Navigation | None] | None:
+        """The first candidate stance that grips ``grip`` (if any) and that ``robot`` can walk to;
+        if robots are in the way of every walk, the first such stance after they step aside."""
         current = self.state.stance[robot]
+        blocked: list[Face] = []
         for stance in candidates:
             if grip is not None:
                 why = self.work.grip(stance, grip, holding=holding)
@@ -105,11 +139,15 @@ class TaskBuilder:
             nav = self._walk(robot, stance)
             if isinstance(nav, str):
                 reasons[nav] += 1
-                tries -= 1
-                if tries <= 0:
-                    return None
+                blocked.append(stance)
+                if len(blocked) >= tries:
+                    break
                 continue
             return stance, nav
+        for stance in blocked if make_way and len(self.state.stance) > 1 else ():
+            nav = self._walk(robot, stance, make_way=True)
+            if not isinstance(nav, str):
+                return stance, nav
         return None
 
     # ---- primitives ----------------------------------------------------------
@@ -176,6 +214,32 @@ class TaskBuilder:
         self.state.take(cell)
         self.work.take(cell)
         self.holding[robot] = block
+        if purpose == "feed" and self.blocks < self.total:
+            self._refill((cell[0], cell[1]))
+
+    def _refill(self, feed: Column) -> None:
+        """The operator sets the next block down at ``feed`` as soon as the last one is taken (as in
+        the simulator), so walks are planned around it. With several feeds the next block may come
+        from another one: the one set down here then waits for its turn (conservative)."""
+        cell = self.state.drop_feed(feed, -1)
+        self.work.add(cell, loose=True, block=-1)
+        self.refilled[feed] = cell
+
+    def _fed(self, feed: Column, block: int) -> Cell:
+        """The cell of the block the operator set down at ``feed`` for ``block``."""
+        cell = self.refilled.pop(feed, None)
+        if cell is None:
+            cell = self.state.drop_feed(feed, block)
+            self.work.add(cell, loose=True, block=block)
+        self.state.loose[cell] = self.work.loose[cell] = block
+        return cell
+
+    def finish(self) -> None:
+        """Take away blocks set down at feeds that no delivery used (several feeds)."""
+        for cell in self.refilled.values():
+            self.state.take(cell)
+            self.work.take(cell)
+        self.refilled.clear()
 
     def place(self, robot: int, cell: Cell, purpose: str, block: int,
               found: tuple[Face, Navigation | None] | None = None) -> None:
@@ -240,8 +304,7 @@ class TaskBuilder:
         chain = [d for d in route if d in staffed]
         if not chain or chain[-1] != division:
             raise RuntimeError(f"planner bug: division {division} is not staffed")
-        cell = self.state.drop_feed(feed, block)
-        self.work.add(cell, loose=True, block=block)
+        cell = self._fed(feed, block)
         carrier = staffed[chain[0]]
         self.pick(carrier, cell, "feed", block)
         pos = {d: k for k, d in enumerate(route)}
@@ -249,6 +312,13 @@ class TaskBuilder:
             if self._hand_over(carrier, staffed[s], route[pos[s] - 1], s, block, ferry):
                 carrier = staffed[s]
         self.place(carrier, target, "build", block)
+
+
+def _spanned(a: Cell, b: Cell) -> Iterable[Column]:
+    """The columns a step from cell ``a`` to cell ``b`` passes over (their bounding box)."""
+    for x in range(min(a[0], b[0]), max(a[0], b[0]) + 1):
+        for y in range(min(a[1], b[1]), max(a[1], b[1]) + 1):
+            yield x, y
 
 
 def _short(exc: Exception) -> str:

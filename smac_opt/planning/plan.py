@@ -281,6 +281,7 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
         layers.append(_plan_layer(z, cells, ld, builder, site, claim, first_id))
         log.info("layer %d: %d cells, %d divisions (%s, %s), %d rounds", z, len(cells), len(ld.divisions),
                  ld.solve.method, ld.solve.status, len(layers[-1].rounds))
+    builder.finish()
     if builder.state.built != set(structure.cells):
         raise RuntimeError("planner bug: the plan does not build the blueprint exactly")
     return ConstructionPlan(name, len(structure), site, claim, divisions, reach.radius, size, tuple(layers),

@@ -8,8 +8,8 @@ Kinds and purposes:
 * ``place`` / ``handoff``: leave the block at a hand-off cell for the next robot (ferrying);
 * ``move`` / ``disperse``: walk to the claimed division at the start of a round;
 * ``move`` / ``step-aside``: leave a face another robot is about to build on;
-* ``move`` / ``make-way``: made by the simulator, not the planner: a robot
-  that has finished steps off a face another robot must stand on.
+* ``move`` / ``make-way``: a robot steps off another robot's route (planner)
+  or, when it has finished, off a face another robot must stand on (simulator).
 
 Tasks carry a global sequence number ``seq``: executing them in that order
 is valid (every placement attached, no face shared); a simulator may run
