@@ -14,8 +14,8 @@ or lying loose:
   gripper if the robot carries one (a carrying walk ends with the empty foot
   on the goal, `FaceStar.path`).
 
-Long walks are searched in legs: a route over the column tops (Dijkstra,
-a step costs 1 + the height change) gives waypoints a few columns apart, and
+Long walks are searched in legs: a route over the column tops (`Surface`)
+gives waypoints a few columns apart, and
 Face* joins them one by one, each leg starting in the state the last one
 ended in (both feet docked). A robot holding a block cannot climb walls:
 its route only takes height changes it can carry a block over
@@ -35,8 +35,6 @@ from collections.abc import Iterable
 from functools import lru_cache
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from ..design.geometry import InchwormGeometry
 from ..errors import NoPathError
@@ -47,6 +45,7 @@ from .facegraph import FaceGraph
 from .facestar import FacePath
 from .navigator import Navigation, Navigator
 from .steps import StepQuery
+from .surface import Surface
 
 WALK_EXPANSIONS = 6_000
 """Face* expansions a walk may take before it is declared impossible (a few seconds at most)."""
@@ -161,7 +160,7 @@ class Worksite:
             return [goal]
         h = self.heights
         climb = carry_climb(self.geometry) if carrying else None
-        route = _column_route(h, fl, cols[0], cols[1], climb, self._blocked_columns(blocked, cols))
+        route = Surface(fl, h, climb=climb, blocked=self._blocked_columns(blocked, cols)).route(cols[0], cols[1])
         if route is None:
             raise NoPathError(f"no carrying route from {start} to {goal}: every way climbs or drops more than "
                               f"the {climb} blocks a robot can carry a block over")
@@ -185,37 +184,6 @@ class Worksite:
             if col in fl and col not in keep:
                 mask[col[0] - fl.x0, col[1] - fl.y0] = True
         return mask
-
-
-def _column_route(heights: np.ndarray, floor: FloorExtent, a, b, climb: int | None, blocked: np.ndarray):
-    """Cheapest 4-neighbour column route a -> b (a step costs 1 + |height change|; steps higher than
-    ``climb`` are not taken, and ``blocked`` columns are not entered), or None."""
-    nx, ny = heights.shape
-    idx = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, w = [], [], []
-    for p, q, hp, hq, bp, bq in ((idx[:-1, :], idx[1:, :], heights[:-1, :], heights[1:, :], blocked[:-1, :],
-                                  blocked[1:, :]),
-                                 (idx[:, :-1], idx[:, 1:], heights[:, :-1], heights[:, 1:], blocked[:, :-1],
-                                  blocked[:, 1:])):
-        dh = np.abs(hp - hq)
-        ok = ~(bp | bq) if climb is None else ~(bp | bq) & (dh <= climb)
-        rows.append(p[ok])
-        cols.append(q[ok])
-        w.append(1.0 + dh[ok])
-    r, c, ww = np.concatenate(rows), np.concatenate(cols), np.concatenate(w)
-    graph = coo_matrix((np.concatenate([ww, ww]), (np.concatenate([r, c]), np.concatenate([c, r]))),
-                       shape=(nx * ny, nx * ny)).tocsr()
-    src = (a[0] - floor.x0) * ny + (a[1] - floor.y0)
-    dst = (b[0] - floor.x0) * ny + (b[1] - floor.y0)
-    dist, pred = dijkstra(graph, indices=src, return_predecessors=True)
-    if not np.isfinite(dist[dst]):
-        return None
-    out, k = [], dst
-    while k != src:
-        out.append((int(k // ny) + floor.x0, int(k % ny) + floor.y0))
-        k = pred[k]
-    out.append(a)
-    return out[::-1]
 
 
 def _joined(start: Face, goal: Face, legs: list[Navigation], wall_s: float) -> Navigation:

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..lattice import Cell
 from ..site import Column
-from .wavefront import Surface
+from ..navigation.surface import Surface
 
 
 class FerryNetwork:

@@ -3,10 +3,12 @@
 Per layer, bottom-up:
 
 1. divisions (`divisions.make_divisions`: MILP or graph method, reach-sized);
-2. partial order: the wavefront distance (`wavefront.Surface`) from the
-   nearest feed to each division over the built surface and floor; the
-   priority queue takes nearer divisions first (ties: the centre's
-   distance, then the centre's y, x);
+2. partial order: the wavefront distance (`navigation.Surface`) from the
+   nearest feed to each division over the built surface and floor, over
+   the climbs a robot can carry a block over (`carry_climb`); the priority
+   queue takes nearer divisions first, those a block cannot be carried to
+   yet last (ties: the distance over any climb, the centre's distance,
+   then the centre's y, x);
 3. ferry network: territories, the division adjacency graph, routes from
    the feeding division (`ferry.FerryNetwork`);
 4. rounds (reactive replanning, "once the inchworms have finished building
@@ -21,7 +23,8 @@ Per layer, bottom-up:
    (more robots than divisions) wait on faces nothing will be built on.
 
 Assumptions where the paper is silent: a robot's claim cost is its
-wavefront travel to the division's centre column; a block is handed on
+wavefront travel to the division's centre column (over any climb: it walks
+there empty, and an empty robot climbs walls); a block is handed on
 only between divisions staffed in the current round, and the carrier
 crosses any unstaffed division on its route itself (built divisions are
 not kept staffed as relays, so on layers with many more divisions than
@@ -45,6 +48,8 @@ import numpy as np
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError
 from ..lattice import Cell, Structure
+from ..navigation.surface import Surface
+from ..navigation.worksite import carry_climb
 from .achievability import require_achievable
 from .builder import TaskBuilder
 from .claims import CLAIM_RULES, ClaimResult, auction_claims, optimal_claims
@@ -54,7 +59,6 @@ from .placement import is_buildable, placement_order
 from .reach import PlacementReach, placement_reach
 from ..site import Site
 from .tasks import Task
-from .wavefront import Surface
 
 log = logging.getLogger(__name__)
 
@@ -299,10 +303,11 @@ class _Queued:
     feed: int
 
 
-def _priority_queue(divs: Sequence[Division], surface: Surface, feeds, first_id: int) -> list[_Queued]:
-    """Divisions nearest the feeds first (wavefront steps to their nearest cell); ties by the
-    centre's distance, then the centre's y, x. Each division is fed from its nearest feed."""
-    wave, wave_feed = surface.wavefront(feeds)
+def _priority_queue(divs: Sequence[Division], carried: Surface, surface: Surface, feeds, first_id: int
+                    ) -> list[_Queued]:
+    """Divisions nearest the feeds first (module docstring, step 2). Each division is fed from
+    the feed nearest its nearest cell (by carrying, else over any climb)."""
+    (wave, wave_feed), (any_wave, any_feed) = carried.wavefront(feeds), surface.wavefront(feeds)
     fl = surface.floor
 
     def at(arr, c):
@@ -310,11 +315,13 @@ def _priority_queue(divs: Sequence[Division], surface: Surface, feeds, first_id:
 
     keyed = []
     for d in divs:
-        near = min(d.cells, key=lambda c: (at(wave, c), c[1], c[0]))
-        keyed.append(((float(at(wave, near)), float(at(wave, d.centre)), d.centre[1], d.centre[0]), d,
-                      int(at(wave_feed, near))))
+        near = min(d.cells, key=lambda c: (at(wave, c), at(any_wave, c), c[1], c[0]))
+        carry = bool(np.isfinite(at(wave, near)))
+        priority = float(at(wave if carry else any_wave, near))
+        feed = int(at(wave_feed if carry else any_feed, near))
+        keyed.append(((not carry, priority, float(at(any_wave, d.centre)), d.centre[1], d.centre[0]), d, priority, feed))
     keyed.sort(key=lambda k: k[0])
-    return [_Queued(first_id + rank, rank, d, key[0], feed) for rank, (key, d, feed) in enumerate(keyed)]
+    return [_Queued(first_id + rank, rank, d, priority, feed) for rank, (_, d, priority, feed) in enumerate(keyed)]
 
 
 def _claim_round(queue: Sequence[_Queued], builder: TaskBuilder, site: Site, claim: str, index: int
@@ -346,7 +353,8 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
     """Queue, route and build one layer, round after round (module docstring, steps 2-4)."""
     state = builder.state
     surface = Surface(site.floor, state.heights)
-    queue = _priority_queue(ld.divisions, surface, site.feeds, first_id)
+    carried = Surface(site.floor, state.heights, climb=carry_climb(builder.work.geometry))
+    queue = _priority_queue(ld.divisions, carried, surface, site.feeds, first_id)
     ferry = FerryNetwork(surface, {q.id: (q.division.cells, q.division.centre) for q in queue}, site.feeds,
                          {q.id: q.feed for q in queue})
     builder.begin_layer(z, cells)

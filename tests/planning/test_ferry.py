@@ -8,7 +8,7 @@ import numpy as np
 from smac_opt import structures
 from smac_opt.planning import Site, make_divisions, placement_reach
 from smac_opt.planning.ferry import FerryNetwork
-from smac_opt.planning.wavefront import Surface
+from smac_opt.navigation.surface import Surface
 
 
 def network(feeds=((-1, -1),)):

@@ -1,15 +1,21 @@
-"""Travel distances over the built surface: the wavefront of paper §IV-A.
+"""Travel over the column tops: the wavefront of paper §IV-A and the routes of long walks.
 
 The paper orders divisions by "the relative distance from the feeding
 location ... calculated using the wavefront algorithm" and has robots bid
-their distance to a division. Face* (navigation, paper §IV-B) is not in the
-toolkit yet, so this module is the documented fallback: a BFS over the top
-surface of every floor column (the floor, or the highest built block).
-A lateral step costs one inching step and climbing or descending ``k`` blocks costs
-``k`` more, which is the Manhattan distance over faces that Face* uses as its
-cost; it leaves out Face*'s IK and collision pruning and never walks under
-an overhang. Unequal step costs make the BFS a Dijkstra search (scipy);
-on a flat surface the two are the same.
+their distance to a division. Face* (paper §IV-B) answers that for one walk
+with the real kinematics but costs milliseconds to seconds a query, so the
+planner's orderings and bids, and the waypoints of a long walk
+(`Worksite.walk`), use this coarser graph: one node per floor column (its
+top face: the floor, or the highest built block). A lateral step costs one
+inching step and climbing or descending ``k`` blocks costs ``k`` more, the
+Manhattan distance over faces that Face* uses as its cost; Dijkstra (scipy)
+because the step costs differ.
+
+``climb`` limits the height change of a step: a robot holding a block
+cannot climb walls, only step over height changes of at most
+`worksite.carry_climb` blocks, so carried blocks travel over
+``Surface(..., climb=carry_climb(geometry))``; an empty robot climbs any wall.
+``blocked`` columns (loose blocks, other robots) are not entered.
 """
 
 from __future__ import annotations
@@ -41,13 +47,16 @@ class Surface:
     highest built block + 1, or 0 on the floor). Distances are in inching steps (one cell each, not the length unit).
     """
 
-    def __init__(self, floor: FloorExtent, heights: np.ndarray):
+    def __init__(self, floor: FloorExtent, heights: np.ndarray, *, climb: int | None = None,
+                 blocked: np.ndarray | None = None):
         h = np.array(heights, dtype=np.int64)
         if h.shape != floor.shape:
             raise ValueError(f"heights shape {h.shape} does not match the floor {floor.shape}")
         h.flags.writeable = False
         self.floor = floor
         self.heights = h
+        self.climb = climb
+        self.blocked = np.zeros(floor.shape, dtype=bool) if blocked is None else np.asarray(blocked, dtype=bool)
 
     def index(self, column: Column) -> int:
         """Node index of a column (x-major)."""
@@ -62,16 +71,19 @@ class Surface:
 
     @cached_property
     def graph(self) -> csr_matrix:
-        """Undirected 4-neighbour grid; step weight 1 + |height difference|."""
+        """Undirected 4-neighbour grid; step weight 1 + |height difference|; no step higher than
+        ``climb`` or into a ``blocked`` column."""
         nx, ny = self.floor.shape
         idx = np.arange(nx * ny).reshape(nx, ny)
-        h = self.heights
+        h, bl = self.heights, self.blocked
         rows, cols, w = [], [], []
-        for a, b, ha, hb in ((idx[:-1, :], idx[1:, :], h[:-1, :], h[1:, :]),
-                             (idx[:, :-1], idx[:, 1:], h[:, :-1], h[:, 1:])):
-            rows.append(a.ravel())
-            cols.append(b.ravel())
-            w.append((1 + np.abs(ha - hb)).ravel())
+        for a, b, ha, hb, ba, bb in ((idx[:-1, :], idx[1:, :], h[:-1, :], h[1:, :], bl[:-1, :], bl[1:, :]),
+                                     (idx[:, :-1], idx[:, 1:], h[:, :-1], h[:, 1:], bl[:, :-1], bl[:, 1:])):
+            dh = np.abs(ha - hb)
+            ok = ~(ba | bb) if self.climb is None else ~(ba | bb) & (dh <= self.climb)
+            rows.append(a[ok])
+            cols.append(b[ok])
+            w.append(1 + dh[ok])
         r, c, ww = np.concatenate(rows), np.concatenate(cols), np.concatenate(w).astype(float)
         return coo_matrix((ww, (r, c)), shape=(nx * ny, nx * ny)).tocsr()
 
@@ -81,6 +93,18 @@ class Surface:
             return np.zeros((0, *self.floor.shape))
         d = dijkstra(self.graph, directed=False, indices=[self.index(s) for s in sources])
         return np.asarray(d).reshape(len(sources), *self.floor.shape)
+
+    def route(self, a: Column, b: Column) -> list[Column] | None:
+        """The cheapest column route from ``a`` to ``b`` (both ends included), or None."""
+        src, dst = self.index(a), self.index(b)
+        dist, pred = dijkstra(self.graph, directed=False, indices=src, return_predecessors=True)
+        if not np.isfinite(dist[dst]):
+            return None
+        out, k = [], dst
+        while k != src:
+            out.append(self.column(k))
+            k = pred[k]
+        return [a, *reversed(out)]
 
     def wavefront(self, sources: Sequence[Column]) -> tuple[np.ndarray, np.ndarray]:
         """Multi-source wavefront: (steps to the nearest source, index of that source) per column.
