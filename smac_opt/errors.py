@@ -35,7 +35,7 @@ class UnknownNameError(InvalidInputError, LookupError):
 
 
 class UnachievableStructureError(SmacError):
-    """A structure the bottom-up builder cannot make (DESIGN §6, paper §IV-A).
+    """A structure the bottom-up builder cannot make (paper §IV-A).
 
     `cells` lists every unsupported cell (x, y, z), bottom layer first.
     """

@@ -1,6 +1,6 @@
 """The block lattice: cells, the six face directions, faces, and `Structure`.
 
-Conventions (DESIGN §3):
+Conventions:
 
 * A cell is an integer triple ``(x, y, z)``; z points up (against gravity).
 * Cell ``(x, y, z)`` occupies ``[x, x+1] x [y, y+1] x [z, z+1]`` in units of

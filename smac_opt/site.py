@@ -2,8 +2,8 @@
 
 Paper §V ("Setup"): robots start on a surface made of smart blocks; a home
 block holds the planner; a virtual operator sets new blocks down "in a
-corner of the layer", the feeding location. DESIGN §6 asks for the site to
-be explicit, and for several feeds and home blocks (the paper's future work).
+corner of the layer", the feeding location. Here the site is explicit, and
+it may have several feeds and home blocks (the paper's future work).
 
 Model (assumptions where the paper is silent):
 

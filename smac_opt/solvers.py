@@ -1,4 +1,4 @@
-"""`SolverInfo`: what every optimization result records about its solver run (DESIGN §3)."""
+"""`SolverInfo`: what every optimization result records about its solver run."""
 
 from __future__ import annotations
 

@@ -24,7 +24,7 @@ PAPER_AD_OVER_L = 1.375
 PAPER_BC_OVER_L = 1.506
 """B = C = 1.506 L, the paper's vector-loop result (§III-B)."""
 SMAC_CODE_BC_OVER_L = 2.143
-"""B = C = 6.429 in = 2.143 L in the SMAC authors' robot code (DESIGN §4)."""
+"""B = C = 6.429 in = 2.143 L in the SMAC authors' robot code (README, Assumptions)."""
 
 _DEFAULT_LIMITS = ((-math.pi, math.pi),) + ((-math.radians(150), math.radians(150)),) * 3 + ((-math.pi, math.pi),)
 
@@ -74,7 +74,7 @@ class InchwormGeometry:
 
     @classmethod
     def smac_code(cls, block_side: float = PAPER_BLOCK_SIDE_M) -> InchwormGeometry:
-        """B = C = 2.143 L as in the SMAC authors' robot code (DESIGN §4)."""
+        """B = C = 2.143 L as in the SMAC authors' robot code (README, Assumptions)."""
         return cls.scaled(block_side, PAPER_AD_OVER_L, SMAC_CODE_BC_OVER_L)
 
     @classmethod

@@ -1,6 +1,6 @@
 """`MassBudget`: the masses the torque model and the Pinocchio model use.
 
-The paper gives no masses (DESIGN §4). Every value can be overridden; each
+The paper gives no masses (README, Assumptions). Every value can be overridden; each
 default says where it comes from:
 
 - ``servo`` 0.059 kg: the JX PDI-HV5932MG the paper chose, catalog entry in

@@ -5,7 +5,7 @@ planar step, convex corner, concave corner, vertical climb, step with a
 block. The figure is missing from the text, so each motion is written here
 as the double-support stance(s) at which both feet are docked; the vector
 loop foot 1 -> A -> B -> C -> D -> foot 2 must close there. The swing
-between stances is the motion planner's job (DESIGN §6).
+between stances is the motion planner's job.
 
 Side view, lengths in units of the block side L, x to the right, y up.
 Blocks are axis-aligned rectangles (x0, y0, x1, y1) made of whole cells.

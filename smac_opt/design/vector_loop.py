@@ -25,7 +25,7 @@ both explicit:
 With the plain reading (face, joint, inward, f = 0) the loop gives
 B = 1.376 L, not 1.506 L; `solve_convex_corner` with another ``unknown``
 tells what a parameter would have to be to give 1.506 L or the SMAC code's
-2.143 L (DESIGN §4).
+2.143 L (README, Assumptions).
 """
 
 from __future__ import annotations

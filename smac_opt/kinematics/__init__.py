@@ -1,4 +1,4 @@
-"""Kinematics of the SMAC inchworm (DESIGN §5): docks on faces, FK, analytic IK, Pinocchio and FCL models,
+"""Kinematics of the SMAC inchworm (paper §III-B): docks on faces, FK, analytic IK, Pinocchio and FCL models,
 and the one-step reachability map Face* uses.
 
 Conventions are in `smac_opt.kinematics.model` (joint zero pose, signs) and

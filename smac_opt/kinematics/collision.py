@@ -1,4 +1,4 @@
-"""Collision model of the inchworm among blocks, with python-fcl (DESIGN §5, §6 "Motions").
+"""Collision model of the inchworm among blocks, with python-fcl.
 
 Shapes, sized from `InchwormGeometry` and grown by the clearance ``margin``
 (m; a pose is in collision when any part comes closer than ``margin`` to a

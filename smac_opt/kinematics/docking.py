@@ -1,7 +1,7 @@
 """Docking poses on lattice faces: `Dock` (a face plus a dowel yaw), foot frames, `Foot`, `Carry`.
 
-A foot docks at a face centre with its sole on the face (DESIGN §5; paper
-§III-B, "Inchworm-block docking interface": four dowel pins, so the foot can
+A foot docks at a face centre with its sole on the face (paper
+§III-A, "Inchworm-block docking interface": four dowel pins, so the foot can
 sit in four orientations, multiples of 90 deg about the face normal).
 
 Frame of a docked foot (the *sole frame*), in metres:
@@ -156,7 +156,7 @@ def translation(z: float) -> np.ndarray:
 
 def sole_frame(dock: Dock, block_side: float, carrying_block: bool = False, standoff: float = 0.0) -> np.ndarray:
     """The foot's sole frame for ``dock``: one block further out with a carried block, and
-    ``standoff`` (m) further along the normal (a foot hovering above its face, DESIGN §6)."""
+    ``standoff`` (m) further along the normal (a foot hovering above its face, paper §IV-B)."""
     out = block_side * bool(carrying_block) + standoff
     if not np.isfinite(out):
         raise InvalidInputError(f"standoff must be a finite length in m, got {standoff!r}")

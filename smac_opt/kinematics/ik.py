@@ -1,4 +1,4 @@
-"""Closed-form inverse kinematics from an anchored foot to a target sole pose (DESIGN §5).
+"""Closed-form inverse kinematics from an anchored foot to a target sole pose.
 
 J1 turns the leg plane about the base normal, so a target is reachable only
 if its sole centre and normal lie in a leg plane through the base normal.
@@ -134,7 +134,7 @@ def solve_ik(geometry: InchwormGeometry, base: Dock, target: Dock, *, base_foot:
     ``target``; with BASE the anchored foot's block is the one docked on ``base``.
     ``standoff`` (m) keeps the free foot (or its block) that far above the
     target face along its normal: the "disengaged" and "above the goal"
-    checkpoints of a Face* step (DESIGN §6).
+    checkpoints of a Face* step (paper §IV-B).
     """
     carry = Carry.parse(carrying)
     L = geometry.block_side

@@ -1,4 +1,4 @@
-"""Forward kinematics of the inchworm, vectorized over configurations (DESIGN §5).
+"""Forward kinematics of the inchworm, vectorized over configurations (paper §III-B).
 
 Conventions (SI; angles in rad):
 

@@ -1,6 +1,6 @@
 """One-step reachability map: the lattice faces a free foot can dock on from an anchored foot.
 
-Feeds Face* (DESIGN §6; paper §IV-C, Alg. 1 "isReachable"). The map is
+Feeds Face* (paper §IV-B, Alg. 1 "isReachable"). The map is
 computed once per geometry in a canonical frame and cached:
 
 * the anchored foot docks on `CANONICAL_ANCHOR`, the +z face of cell

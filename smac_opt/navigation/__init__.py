@@ -1,4 +1,4 @@
-"""Navigation (paper §IV-B; DESIGN §6): the face graph, Face* footsteps checked at three
+"""Navigation (paper §IV-B): the face graph, Face* footsteps checked at three
 checkpoints, OMPL joint motions for each step, and their OSQP minimum-time timing."""
 
 from .facegraph import FaceGraph

@@ -1,4 +1,4 @@
-"""The face graph Face* searches (paper §IV-B; DESIGN §6): faces a foot can dock on, and their steps.
+"""The face graph Face* searches (paper §IV-B): faces a foot can dock on, and their steps.
 
 Nodes are the exposed faces of the structure's blocks (not the bottoms of
 layer 0, which rest on the floor) and the floor faces ``Face((x, y, -1), +z)``

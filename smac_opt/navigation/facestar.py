@@ -1,4 +1,4 @@
-"""Face*: A* over block faces for an inchworm (paper §IV-B, Alg. 1; DESIGN §6).
+"""Face*: A* over block faces for an inchworm (paper §IV-B, Alg. 1).
 
 The robot walks by flipping: with one foot anchored, the other foot lifts
 off its face, swings, and docks on a face in reach; then the roles swap.

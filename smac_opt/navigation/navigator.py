@@ -1,6 +1,6 @@
 """Navigation: Face* footsteps, then a timed, collision-free joint motion for every step.
 
-For each step of a `FacePath` (DESIGN §6 "Motions"):
+For each step of a `FacePath`:
 
 1. *retreat*: the swinging foot lifts straight along its face normal to the
    disengaged pose (IK at a few stand-offs, the branch kept continuous);

@@ -2,7 +2,7 @@
 
 A step: one foot anchored on ``anchor``, the other foot lifts off
 ``source`` (or starts free), swings, and docks on ``target``. The checks
-(DESIGN §6): IK + collision with the foot *disengaged* (``standoff`` above
+(paper §IV-B): IK + collision with the foot *disengaged* (``standoff`` above
 ``source``), *above the goal* (``standoff`` above ``target``) and
 *engaged* on ``target``. The engaged and above-goal poses use the same IK
 branch (the foot approaches along the normal); the disengaged pose is the

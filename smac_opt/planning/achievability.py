@@ -1,4 +1,4 @@
-"""Which cells a bottom-up builder can place (DESIGN §6; paper §IV-A, "Achievable structures").
+"""Which cells a bottom-up builder can place (paper §IV-A, "Achievable structures").
 
 The builder finishes a layer before the next and never removes a block, so
 a block can only be placed attached to blocks already there: layer 0 rests

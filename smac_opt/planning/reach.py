@@ -76,7 +76,7 @@ class PlacementReach:
 def placement_reach(geometry: InchwormGeometry | None = None) -> PlacementReach:
     """The robot's fixed-base placement reach, derived from its link lengths and middle-joint limit.
 
-    Derivation (paper §III-B side view; DESIGN §5): the anchored foot sits on
+    Derivation (paper §III-B side view): the anchored foot sits on
     the top face of the division's centre block; to set a block on layer z
     the free foot holds the block by its top face, which ends in the same
     plane (z + 1) with the same +z normal. Links A and D leave both feet

@@ -1,4 +1,4 @@
-"""Faults injected into a simulation (DESIGN §7), seeded through the run's Generator.
+"""Faults injected into a simulation, seeded through the run's Generator.
 
 Spec text for the CLI, comma-separated, any subset::
 

@@ -1,4 +1,4 @@
-"""`SimResult`: what a run measured (DESIGN §7), its lower bound, and the event log."""
+"""`SimResult`: what a run measured (paper §V-A, "Metrics"), its lower bound, and the event log."""
 
 from __future__ import annotations
 

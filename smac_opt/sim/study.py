@@ -7,7 +7,7 @@ Move, Wait, Build, Ferry). `scalability` plans and simulates one run per
 (robot count, seed) and keeps exactly those numbers; `fit_makespan` is the
 least-squares quadratic.
 
-The SMAC authors' own simulator (DESIGN §8) counts simulator ticks, not
+The SMAC authors' own simulator counts simulator ticks, not
 seconds; `SMAC_PYRAMID_STEPS` holds their pyramid figures for comparison of
 trends only.
 """
@@ -32,9 +32,9 @@ from .executor import BEHAVIOURS, SimConfig, simulate
 log = logging.getLogger(__name__)
 
 SMAC_PYRAMID_STEPS = {1: 61_850, 2: 31_013, 3: 25_155, 4: 19_702}
-"""SMAC authors' simulator, pyramid 316 blocks: time steps (ticks) to finish, by robot count (DESIGN §8)."""
+"""SMAC authors' simulator, pyramid 316 blocks: time steps (ticks) to finish, by robot count."""
 SMAC_PYRAMID_PLACED = {1: 316, 2: 316, 3: 313, 4: 311}
-"""Blocks those runs placed: the 3- and 4-robot runs stopped short of 316 (DESIGN §8)."""
+"""Blocks those runs placed: the 3- and 4-robot runs stopped short of 316."""
 
 CSV_COLUMNS = ("structure", "blocks", "claim", "timing", "robots", "seed", "success", "failure",
                "blocks_placed", "blocks_required", "makespan_s", "steps", "wall_s",

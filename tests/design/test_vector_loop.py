@@ -33,7 +33,7 @@ def test_plain_reading_gives_1_376_not_paper_1_506():
     sol = solve_convex_corner(geom(), 0.25 * L)
     assert sol.b_over_l == pytest.approx(closed_form_b(1.375, 0.25), abs=TOL)
     assert sol.b_over_l == pytest.approx(1.3761, abs=1e-4)
-    assert abs(sol.b_over_l - 1.506) > 0.1            # the known gap (DESIGN §4), not hidden
+    assert abs(sol.b_over_l - 1.506) > 0.1            # the known gap (README, Assumptions), not hidden
     assert sol.solver.success and sol.solver.name == "newton" and sol.solver.iterations > 0
     # middle joint exactly 0.25 L from the corner on the bisector
     assert math.hypot(*sol.middle_joint) == pytest.approx(0.25 * L, abs=TOL * L)

@@ -1,4 +1,4 @@
-"""Achievability (DESIGN §6): fast layer labelling against an independent brute-force fixpoint."""
+"""Achievability (paper §IV-A): fast layer labelling against an independent brute-force fixpoint."""
 
 from __future__ import annotations
 

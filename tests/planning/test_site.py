@@ -1,4 +1,4 @@
-"""The site: floor extent, feeds, home blocks, robot starts (DESIGN §6 "Site")."""
+"""The site: floor extent, feeds, home blocks, robot starts (paper §V-A, "Setup")."""
 
 from __future__ import annotations
 
