@@ -109,12 +109,17 @@ def _step(m) -> dict:
             "planned": m.planned}
 
 
+def _joints(m) -> dict:
+    """The step's timed joint configurations, as `--out` has them: times (s) and J1..J5 (rad)."""
+    return {"t_s": m.trajectory.t.tolist(), "q_rad": m.trajectory.q.tolist()}
+
+
 def _report(result, motor, checker) -> dict:
     path = result.path
     return {
         "start": str(path.start), "goal": str(path.goal),
         "inching": path.inching, "cost": path.cost,
-        "steps": [_step(m) for m in result.motions],
+        "steps": [_step(m) | _joints(m) for m in result.motions],
         "motion_time_s": result.motion_time_s,
         "engage_s": result.engage_s, "disengage_s": result.disengage_s,
         "total_time_s": result.total_time_s,

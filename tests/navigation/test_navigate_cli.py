@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
 from typer.testing import CliRunner
 
 from smac_opt.cli import app
+from smac_opt.design import InchwormGeometry
 
 runner = CliRunner()
 
@@ -30,6 +32,20 @@ def test_navigate_json_trajectories_and_plot(tmp_path):
     traj = json.loads(out.read_text())["steps"]
     assert len(traj) == 5 and traj[-1]["trajectory"]["duration_s"] > 0
     assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_json_has_each_steps_joint_configurations_as_out_writes_them(tmp_path):
+    out = tmp_path / "traj.json"
+    r = run("navigate", "plane", "--from", "0,0,0,+z", "--to", "2,0,0,+z", "--json", "--out", out)
+    assert r.exit_code == 0, r.output
+    steps = json.loads(r.stdout)["steps"]
+    written = json.loads(out.read_text())["steps"]
+    joints = len(InchwormGeometry.paper().joint_limits)
+    assert joints == 5 and len(steps) == len(written) >= 1
+    for step, file_step in zip(steps, written):
+        assert step["q_rad"] and all(len(q) == joints and all(map(math.isfinite, q)) for q in step["q_rad"])
+        assert step["q_rad"] == file_step["trajectory"]["q"] and step["t_s"] == file_step["trajectory"]["t"]
+    assert steps[0]["q_rad"][0] == written[0]["trajectory"]["q"][0]
 
 
 def test_engage_times_are_configurable():
