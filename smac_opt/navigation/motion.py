@@ -1,16 +1,22 @@
-"""Collision-free joint-space paths with OMPL (DESIGN §6 "Motions").
+"""Collision-free joint-space paths with OMPL: the motions between Face* footsteps (paper §IV-B).
 
 `plan_joint_path` plans between two joint configurations of an n-joint arm
 in a box of joint limits, given any validity test ``is_valid(q) -> bool``
 (navigation passes the FCL collision model). It is seeded, so the same seed
 gives the same path; motions are checked every ``resolution`` rad; the path
 is simplified (OMPL's shortcutting, deterministic) and returned as numpy.
+
+Seeds are integers >= 0 (a negative one is `InvalidInputError`). OMPL
+refuses 0, so each seed is mapped deterministically to ``seed % OMPL_SEEDS
++ 1``: any size is taken, since navigation plans step k with ``seed + k``
+from seeds up to 2**63 - 1; seeds OMPL_SEEDS apart give the same paths.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +32,8 @@ PLANNERS = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "BITstar", "KPIEC
             "LBKPIECE1", "PRM")
 """OMPL geometric planners this module offers (all bound by the OMPL 2.0 wheel)."""
 _OPTIMIZING = {"RRTstar", "InformedRRTstar", "BITstar"}
+OMPL_SEEDS = 2**31 - 2
+"""How many distinct OMPL seeds a seed is mapped onto (1 .. OMPL_SEEDS)."""
 
 
 @dataclass(frozen=True)
@@ -76,12 +84,14 @@ def plan_joint_path(is_valid: Callable[[np.ndarray], bool], start, goal, limits,
     """Plan a valid path from ``start`` to ``goal`` (rad) inside ``limits`` ((low, high) per joint).
 
     Raises `NoPathError` when the start or goal is invalid or no exact
-    solution is found within the time limit (an approximate one is never used).
+    solution is found within the time limit (an approximate one is never used),
+    `InvalidInputError` for a seed that is not an integer >= 0.
     """
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
+    ompl_seed = _ompl_seed(seed)
     lo, hi = np.asarray(limits, dtype=float).T
     q0, q1 = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     n = len(lo)
@@ -93,7 +103,7 @@ def plan_joint_path(is_valid: Callable[[np.ndarray], bool], start, goal, limits,
         if not is_valid(q):
             raise NoPathError(f"{name} configuration {np.round(q, 4).tolist()} is in collision")
 
-    _seed_ompl(ou, seed)
+    _seed_ompl(ou, ompl_seed)
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
     for j in range(n):
@@ -134,9 +144,20 @@ def plan_joint_path(is_valid: Callable[[np.ndarray], bool], start, goal, limits,
     return JointPath(waypoints, info)
 
 
+def _ompl_seed(seed) -> int:
+    """The OMPL seed (1 .. `OMPL_SEEDS`) for ``seed``, an integer >= 0; anything else is `InvalidInputError`."""
+    try:
+        value = operator.index(seed)
+    except TypeError:
+        raise InvalidInputError(f"seed {seed!r} is not an integer") from None
+    if value < 0:
+        raise InvalidInputError(f"seed {value} is negative: motion-planner seeds are integers >= 0")
+    return value % OMPL_SEEDS + 1
+
+
 def _seed_ompl(ou, seed: int) -> None:
     """Seed OMPL's RNG; planners made afterwards use it. Re-seeding logs an OMPL error, so hush it."""
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(int(seed) % (2**31 - 2) + 1)  # OMPL needs a positive seed
-    ou.setLogLevel(level if level.value >= ou.LOG_WARN.value else ou.LOG_WARN)  # DESIGN §3: warnings only
+    ou.RNG.setSeed(seed)
+    ou.setLogLevel(level if level.value >= ou.LOG_WARN.value else ou.LOG_WARN)  # OMPL's warnings, not its info chatter

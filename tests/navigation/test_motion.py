@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from smac_opt.errors import NoPathError, UnknownNameError
-from smac_opt.navigation.motion import PLANNERS, MotionConfig, plan_joint_path
+from smac_opt.errors import InvalidInputError, NoPathError, UnknownNameError
+from smac_opt.navigation.motion import OMPL_SEEDS, PLANNERS, MotionConfig, plan_joint_path
 
 LIMITS = [(-np.pi, np.pi)] * 5
 START, GOAL = np.array([-0.8, 1, 0, 0, 0.0]), np.array([0.8, -1, 0.5, 0.5, 0.5])
@@ -27,6 +27,21 @@ def test_same_seed_same_path_other_seed_other_path():
     assert not np.array_equal(a.waypoints, c.waypoints)
     assert np.allclose(a.waypoints[[0, -1]], [START, GOAL])
     assert a.solver.status == "Exact solution" and a.solver.name == "ompl.RRTConnect"
+
+
+@pytest.mark.parametrize("seed", [-1, -(2**63), 2.5, "7"])
+def test_a_seed_ompl_cannot_take_is_invalid_input(seed):
+    with pytest.raises(InvalidInputError, match="seed") as err:
+        plan_joint_path(wall, START, GOAL, LIMITS, seed=seed)
+    assert len(str(err.value).splitlines()) == 1
+
+
+def test_big_seeds_map_deterministically_onto_ompls_range():
+    # navigation plans step k with seed + k from CLI seeds up to 2**63 - 1: those must plan, reproducibly
+    top = plan_joint_path(wall, START, GOAL, LIMITS, seed=2**63 - 1 + 4)
+    assert np.array_equal(top.waypoints, plan_joint_path(wall, START, GOAL, LIMITS, seed=2**63 - 1 + 4).waypoints)
+    same = plan_joint_path(wall, START, GOAL, LIMITS, seed=np.int64(7) + OMPL_SEEDS)
+    assert np.array_equal(same.waypoints, plan_joint_path(wall, START, GOAL, LIMITS, seed=7).waypoints)
 
 
 @pytest.mark.parametrize("planner", PLANNERS)
