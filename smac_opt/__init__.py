@@ -18,7 +18,7 @@ from .errors import (
     UnitError,
     UnknownNameError,
 )
-from .formats import load_structure, read_structure
+from .formats import load_structure, read_structure, save_structure
 from .lattice import DIRECTIONS, Direction, Face, Structure
 from .planning.achievability import is_achievable, require_achievable, unsupported_cells
 from .solvers import SolverInfo
@@ -49,7 +49,7 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
-    "DIRECTIONS", "Direction", "Face", "Structure", "structures", "load_structure", "read_structure",
+    "DIRECTIONS", "Direction", "Face", "Structure", "structures", "load_structure", "read_structure", "save_structure",
     "is_achievable", "require_achievable", "unsupported_cells", "SolverInfo",
     *_LAZY,
     "SmacError", "InvalidInputError", "InvalidStructureError", "UnitError", "UnknownNameError",

@@ -253,6 +253,39 @@ def load_structure(source: str | os.PathLike, *, up_axis: int | None = None,
     return read_structure(path, up_axis=up_axis, pitch=pitch)
 
 
+WRITERS = (".npy", ".json", ".vox")
+"""File types `save_structure` writes (meshes are read, not written)."""
+
+
+def check_save(path: str | os.PathLike, up_axis: int | None = None) -> Path:
+    """Refuse a path `save_structure` cannot write (type, up axis, the place), before any work."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in WRITERS:
+        raise InvalidInputError(f"{_short(str(path))}: cannot write {_short(suffix, 20) or '(no suffix)'!r}; "
+                                f"expected one of {', '.join(WRITERS)}")
+    if up_axis is not None and (isinstance(up_axis, bool) or up_axis not in (0, 1, 2)):
+        raise InvalidInputError(f"up_axis must be 0, 1 or 2, got {up_axis!r}")
+    if up_axis is not None and suffix != ".npy":
+        raise InvalidInputError(f"{_short(str(path))}: {suffix} files are always z-up; --up-axis applies to .npy")
+    return check_output_file(path)
+
+
+def save_structure(structure: Structure, path: str | os.PathLike, *, up_axis: int | None = None,
+                   name: str | None = None) -> Path:
+    """Write ``structure`` to a .npy (with ``up_axis``, default 2), .json (with ``name``) or .vox file,
+    atomically; returns the path."""
+    path = check_save(path, up_axis)
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        write_npy(structure, path, up_axis=2 if up_axis is None else up_axis)
+    elif suffix == ".json":
+        write_json(structure, path, name)
+    else:
+        write_vox(structure, path)
+    return path
+
+
 def _check_pitch(pitch: float) -> None:
     try:
         ok = math.isfinite(pitch) and pitch > 0
@@ -338,10 +371,12 @@ def read_npy(path: str | os.PathLike, *, up_axis: int = 2) -> Structure:
     return Structure.from_array(array, up_axis=up_axis)
 
 
-def write_npy(structure: Structure, path: str | os.PathLike) -> None:
-    """Save the bounding-box grid (x, y, z, z up) as a bool .npy."""
+def write_npy(structure: Structure, path: str | os.PathLike, *, up_axis: int = 2) -> None:
+    """Save the bounding-box grid as a bool .npy whose axis ``up_axis`` points up (default: x, y, z);
+    `read_npy` with the same ``up_axis`` reads it back."""
+    turn = ((up_axis + 1) % 3, (up_axis + 2) % 3, up_axis)          # what read_npy applies
     with atomic_write(path, "wb") as fh:
-        np.save(fh, structure.to_array())
+        np.save(fh, np.transpose(structure.to_array(), np.argsort(turn)))
 
 
 # ---- JSON -------------------------------------------------------------------

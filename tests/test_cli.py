@@ -48,6 +48,19 @@ def test_check_file_with_up_axis(tmp_path):
     assert info["name"] == "s" and info["blocks"] == 7 and info["layers"] == 2 and info["dims"] == [2, 3, 2]
 
 
+def test_export_writes_what_check_reads(tmp_path):
+    for name in ("stairs.npy", "stairs.json", "stairs.vox"):
+        axis = ["--up-axis", "1"] if name.endswith(".npy") else []
+        result = run("export", "stairs", tmp_path / name, *axis)
+        assert result.exit_code == 0, result.output
+        info = json.loads(run("check", tmp_path / name, *axis, "--json").stdout)
+        assert (info["blocks"], info["dims"]) == (20, [4, 2, 4]), name
+    refused = run("export", "no-such-shape", tmp_path / "x.stl")
+    assert refused.exit_code == 2 and "cannot write '.stl'" in refused.output     # before reading anything
+    assert run("export", "arch", tmp_path / "a.json", "--up-axis", "1").exit_code == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["stairs.json", "stairs.npy", "stairs.vox"]
+
+
 def test_check_human_output_names_the_cells():
     result = run("check", "upside-down-l")
     assert result.exit_code == 1

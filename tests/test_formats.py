@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 import trimesh
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from lattice_strategies import structures
 
 from smac_opt import structures as builtins
-from smac_opt.errors import InvalidStructureError, UnknownNameError
+from smac_opt.errors import InvalidInputError, InvalidStructureError, UnknownNameError
 from smac_opt.formats import (
-    atomic_write, load_structure, read_structure, write_json, write_npy, write_vox,
+    atomic_write, load_structure, read_structure, save_structure, write_json, write_npy, write_vox,
 )
 from smac_opt.lattice import Structure
 
@@ -29,6 +30,24 @@ def test_file_round_trips(tmp_path, s):
         path = tmp_path / f"s{suffix}"
         write(s, path)
         assert read_structure(path) == s, suffix
+
+
+@files
+@given(s=structures(), up_axis=st.sampled_from([0, 1, 2]))
+def test_npy_with_any_up_axis_round_trips(tmp_path, s, up_axis):
+    s = s.translated(-s.origin[0], -s.origin[1])
+    path = save_structure(s, tmp_path / "s.npy", up_axis=up_axis)
+    assert read_structure(path, up_axis=up_axis) == s
+    array = np.load(path)
+    assert array.shape[up_axis] == s.dims[2]                 # that axis is the height
+
+
+def test_save_structure_refuses_what_it_cannot_write(tmp_path):
+    with pytest.raises(InvalidInputError, match="cannot write '.stl'"):
+        save_structure(builtins.arch(), tmp_path / "a.stl")
+    with pytest.raises(InvalidInputError, match="always z-up"):
+        save_structure(builtins.arch(), tmp_path / "a.json", up_axis=1)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_load_structure_resolves_names_then_files(tmp_path):

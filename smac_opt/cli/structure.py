@@ -1,4 +1,4 @@
-"""`smac structures`, `smac check`, `smac show`: built-ins, achievability, pictures."""
+"""`smac structures`, `smac check`, `smac show`, `smac export`: built-ins, achievability, pictures, files."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import typer
 from rich.table import Table
 
 from .. import structures
-from ..formats import load_structure
+from ..formats import check_save, load_structure, save_structure
 from ..lattice import Structure
 from ..planning.achievability import unsupported_cells
 from . import app
@@ -102,3 +102,18 @@ def show(
     title = f"{name}: {len(s)} blocks" + (f", {len(bad)} unsupported (red)" if bad else "")
     path = save_figure(plot_structure(s, highlight=bad, title=title), out)
     console.print(f"wrote {path}")
+
+
+@app.command("export")
+def export(
+    structure: StructureArg,
+    out: Annotated[Path, typer.Argument(help="File to write: .npy, .json or .vox.")],
+    up_axis: Annotated[Optional[int], typer.Option(
+        "--up-axis", help="For .npy: the array axis that points up (0, 1 or 2); default 2.")] = None,
+    pitch: PitchOpt = 1.0,
+) -> None:
+    """Write a structure (a built-in or any file `check` reads) to a .npy, .json or .vox file."""
+    check_save(out, up_axis)
+    s = load_structure(structure, pitch=pitch)
+    path = save_structure(s, out, up_axis=up_axis, name=structure_name(structure))
+    console.print(f"wrote {path}: {len(s)} blocks")
