@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import signal
 import sys
+import tempfile
+import threading
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -11,7 +16,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, SmacError
 from ..formats import atomic_write, load_structure
 from ..units import parse_quantity
 from . import app
@@ -19,6 +24,14 @@ from .output import check_count, check_folder_path, check_number, console, emit_
 from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
 
 MAX_ROBOTS = 256
+RUN_FILES = ("summary.json", "events.jsonl", "run.png")
+"""What `smac simulate --out` writes, all or none."""
+
+
+class Interrupted(SmacError):
+    """Ctrl-C; the exit code is a shell's for SIGINT."""
+
+    exit_code = 130
 
 
 LINKS = {"paper": "paper", "smac-code": "smac_code"}
@@ -103,21 +116,21 @@ def simulate_cmd(
     check_folder_path(out, "--out")
     interval = check_number(parse_quantity(feed_interval, "time", default_unit="s"), "--feed-interval",
                             low=0.0, high=1e7, unit="s")
-    s = load_structure(structure, up_axis=up_axis, pitch=pitch)
-    show = not json_out and sys.stdout.isatty()
-    plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
-                                  show_progress=show, feed_interval_s=interval, links=links)
-    report = replay(result.events)
-    summary = {"structure": structure_name(structure), "robots_count": robots, "seed": seed, "claim": claim,
-               "timing": timing, "links": links, **result.to_dict(),
-               "replay": {"ok": report.ok, "first_violation": report.first()}}
-    if out is not None:
-        from ..viz import plot_run, save_figure
-
-        with atomic_write(out / "summary.json") as fh:
-            json.dump(summary, fh, indent=2)
-        result.write_events(out / "events.jsonl")
-        save_figure(plot_run(result, title=f"{structure_name(structure)}, {robots} robots"), out / "run.png")
+    try:
+        s = load_structure(structure, up_axis=up_axis, pitch=pitch)
+        show = not json_out and sys.stdout.isatty()
+        plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
+                                      show_progress=show, feed_interval_s=interval, links=links)
+        report = replay(result.events)
+        summary = {"structure": structure_name(structure), "robots_count": robots, "seed": seed, "claim": claim,
+                   "timing": timing, "links": links, **result.to_dict(),
+                   "replay": {"ok": report.ok, "first_violation": report.first()}}
+        if out is not None:
+            write_run(out, summary, result, title=f"{structure_name(structure)}, {robots} robots")
+    except KeyboardInterrupt:
+        if out is None:
+            raise
+        raise Interrupted(f"interrupted: nothing written to {out}") from None
     if json_out:
         emit_json(summary)
     else:
@@ -126,9 +139,64 @@ def simulate_cmd(
             console.print(f"[red]{result.failure}[/red]")
         console.print("replay of the event log: " + ("clean" if report.ok else f"[red]{report.first()}[/red]"))
         if out is not None:
-            console.print(f"wrote {out / 'summary.json'}, {out / 'events.jsonl'}, {out / 'run.png'}")
+            console.print("wrote " + ", ".join(str(out / name) for name in RUN_FILES))
     if not result.success:
         raise typer.Exit(1)
+
+
+def write_run(out: Path, summary: dict, result, *, title: str) -> None:
+    """`RUN_FILES` into the folder ``out``, all or none.
+
+    They are written in a hidden folder inside ``out`` and renamed into it
+    together, Ctrl-C held off for those renames. A failure or Ctrl-C before
+    then leaves nothing new: the hidden folder and any folder made for
+    ``out`` are removed. Ctrl-C during the renames is `Interrupted` after them.
+    """
+    from ..viz import plot_run, save_figure
+
+    missing = [f for f in (out, *out.parents) if not f.exists()]  # deepest first
+    stage = None
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".smac-simulate.", dir=out))
+        with atomic_write(stage / "summary.json") as fh:
+            json.dump(summary, fh, indent=2)
+        result.write_events(stage / "events.jsonl")
+        save_figure(plot_run(result, title=title), stage / "run.png")
+    except BaseException:
+        _remove_written(stage, missing)
+        raise
+    try:
+        pressed = _move_in(stage, out)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    if pressed:
+        raise Interrupted(f"interrupted after {', '.join(RUN_FILES)} were written to {out}")
+
+
+def _remove_written(stage: Path | None, folders: list[Path]) -> None:
+    """Delete the staging folder, then ``folders`` (deepest first) while they are empty."""
+    if stage is not None:
+        shutil.rmtree(stage, ignore_errors=True)
+    for f in folders:
+        try:
+            f.rmdir()
+        except OSError:
+            return
+
+
+def _move_in(stage: Path, out: Path) -> bool:
+    """Rename `RUN_FILES` from ``stage`` into ``out`` with Ctrl-C held off; True if it was pressed meanwhile."""
+    pressed: list[int] = []
+    hold = threading.current_thread() is threading.main_thread()  # only the main thread may set handlers
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pressed.append(signum)) if hold else None
+    try:
+        for name in RUN_FILES:
+            os.replace(stage / name, out / name)
+    finally:
+        if hold:
+            signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
+    return bool(pressed)
 
 
 @app.command("replay")
