@@ -1,26 +1,58 @@
-"""The README's Python example runs as written (the thor.npy line needs the blueprints)."""
+"""The README runs as written on a fresh clone: its Python example and every command of its CLI tour."""
 
 from __future__ import annotations
 
 import re
+import shlex
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from smac_opt.cli import app
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-def test_readme_library_example(blueprint_dir, monkeypatch):
-    block = re.search(r"## Library\n\n```python\n(.*?)```", README.read_text(), re.S).group(1)
-    monkeypatch.chdir(blueprint_dir)
+def _block(heading: str, language: str) -> str:
+    return re.search(rf"## {heading}\n\n```{language}\n(.*?)```", README.read_text(), re.S).group(1)
+
+
+def test_readme_library_example(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    exec(compile(block, str(README), "exec"), namespace)
+    exec(compile(_block("Library", "python"), str(README), "exec"), namespace)
     assert (len(namespace["pyramid"]), namespace["pyramid"].dims) == (316, (10, 10, 5))
-    assert len(namespace["thor"]) == 443
+    assert namespace["arch"] == namespace["structures"].arch()       # the file round trip
     climb, run = namespace["climb"], namespace["run"]
     assert namespace["motor"].name == "JX PDI-HV5932MG"
     assert climb.path.inching == 4
     # the numbers the README states
     assert (run.success, run.blocks_placed, round(run.makespan_s / 3600, 1)) == (True, 316, 25.0)
     assert namespace["replay"](run.events).ok
+
+
+TOUR = [shlex.split(line, comments=True) for line in _block("CLI tour", "bash").splitlines()]
+
+
+@pytest.fixture(scope="module")
+def tour_dir(tmp_path_factory) -> Path:
+    """One folder for the whole tour: later commands read what earlier ones wrote."""
+    return tmp_path_factory.mktemp("tour")
+
+
+@pytest.mark.parametrize("argv", [a for a in TOUR if a and a[0] != "source"], ids=lambda a: " ".join(a)[:60])
+def test_readme_tour_command_runs_as_written(argv, tour_dir, monkeypatch):
+    monkeypatch.chdir(tour_dir)
+    if argv[0] == "python":
+        done = subprocess.run([sys.executable, *argv[1:]], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        return
+    assert argv[0] == "smac", argv
+    result = CliRunner().invoke(app, argv[1:])
+    assert result.exit_code == 0, result.output
 
 
 def test_readme_commands_are_the_ci_commands():
