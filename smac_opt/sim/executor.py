@@ -35,7 +35,7 @@ import bisect
 import dataclasses
 import logging
 import time
-from collections import defaultdict
+from collections import defaultdict, deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,6 +48,7 @@ from ..lattice import DIRECTIONS, Cell, Direction, Face, offset
 from ..navigation.worksite import Worksite, top_face
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
+from ..site import Column
 from .behaviour import Action, Condition, Selector, Sequence
 from .faults import Faults
 from .ledger import BlockLedger, LedgerError
@@ -143,6 +144,11 @@ class Simulation:
         self.home = site.homes[0]
         self.robots = [Robot(i, f, []) for i, f in enumerate(site.robot_starts)]
         self.tasks = plan.tasks()  # in plan order; sorted once
+        self._fed_by = {t.block: t for t in self.tasks if t.kind == "pick" and t.purpose == "feed"}
+        self._queues: dict[Column, deque] = defaultdict(deque)   # the operator's blocks per feed, in order
+        for t in self._fed_by.values():
+            self._queues[t.cell[:2]].append((t.block, t.cell))
+        self._feeding: set[Column] = set()
         for t in self.tasks:
             self.robots[t.robot].tasks.append(t)
         self.docked: dict[Face, int] = {r.face: r.id for r in self.robots}
@@ -198,8 +204,8 @@ class Simulation:
         self._progress = progress
         wall = time.perf_counter()
         self._header()
-        for col, blocks in self._feed_queue().items():
-            self.env.process(self._feed(col, blocks))
+        for col in self._queues:
+            self.env.process(self._feed(col))
         for robot in self.robots:
             self.env.process(self._robot(robot))
         for robot_id, at in self.faults.robot_stops:
@@ -220,21 +226,16 @@ class Simulation:
                 self.failure = self.violations[0]
         return SimResult.collect(self, time.perf_counter() - wall)
 
-    def _feed_queue(self) -> dict[tuple[int, int], list[int]]:
-        """Blocks in feed order per feed column (the operator's queue)."""
-        order: dict = defaultdict(list)
-        for t in self.tasks:
-            if t.kind == "pick" and t.purpose == "feed":
-                order[(t.cell[0], t.cell[1])].append((t.block, t.cell))
-        return order
-
-    def _feed(self, col, blocks: list[tuple[int, Cell]]):
+    def _feed(self, col: Column):
         """The operator (paper §V, a virtual operator) sets a block down at the feed every
-        ``feed_interval_s``; while the spot is taken, it waits and then sets the next one at once."""
-        due = self.config.feed_interval_s
-        for b, cell in blocks:
+        ``feed_interval_s``; while the spot is taken, it waits and then sets the next one at once.
+        A block taken back from a stopped robot goes to the front of the queue (`_refeed`)."""
+        self._feeding.add(col)
+        queue, due = self._queues[col], self.config.feed_interval_s
+        while queue:
             yield self.env.timeout(max(0.0, due - self.env.now))
-            yield from self._until_settable(cell, f"feed {col}")
+            yield from self._until_settable(queue[0][1], f"feed {col}")
+            b, cell = queue.popleft()
             self.ledger.fed(b, cell)
             self.work.add(cell, loose=True, block=b)
             self.fire(("lies", b, cell))
@@ -245,6 +246,7 @@ class Simulation:
                 self.network.flood(feed_block)
             due = self.env.now + self.config.feed_interval_s
             yield self.signal(("taken", b, cell))
+        self._feeding.discard(col)
 
     def _until_settable(self, cell: Cell, who: str, robot: Robot | None = None):
         """Wait until ``cell`` holds no block and no foot is docked on a face looking into it."""
@@ -279,7 +281,7 @@ class Simulation:
             Action("Work", self._work, self._task_behaviour),
         ])
         while robot.tasks:
-            if robot.stop_requested and robot.carrying is None:
+            if robot.stop_requested:
                 self._retire(robot)
                 return
             robot.task = robot.tasks.pop(self._next_task(robot))
@@ -586,7 +588,7 @@ class Simulation:
 
     # ---- faults ------------------------------------------------------------------------------------
     def _stop_robot(self, robot_id: int, at: float):
-        """Fault: the robot stops at its first task boundary after ``at`` s with no block in hand."""
+        """Fault: the robot stops at its first task boundary after ``at`` s, holding a block or not."""
         if not 0 <= robot_id < len(self.robots):
             raise InvalidInputError(f"fault names robot {robot_id}, but there are {len(self.robots)}")
         yield self.env.timeout(at)
@@ -594,18 +596,25 @@ class Simulation:
         self.log(robot_id, "robot-fault")
 
     def _retire(self, r: Robot) -> None:
-        """The operator lifts the stopped robot off; a robot with empty hands and the fewest tasks
-        left takes over the rest of its work, merged into its own queue in plan order."""
+        """The operator lifts the stopped robot off, with the block it holds, if any, which is fed
+        again (`_refeed`); a robot with empty hands and the fewest tasks left takes over the rest
+        of its work, merged into its own queue in plan order."""
         r.alive, r.done = False, True
         for face in [f for f, rid in self.docked.items() if rid == r.id]:
             self._undock(face, r)
         heirs = [o for o in self.robots if o.alive]
+        block, r.carrying, r.carry_foot = r.carrying, None, None
+        if block is not None:
+            self.ledger.recover(r.id, block)
         if not heirs:
+            self.log(r.id, "robot-stopped", reassigned_to=None, tasks=len(r.tasks), recovered=block)
             self.failure = f"robot {r.id} stopped and no robot is left"
             return
         heir = min(heirs, key=lambda o: (o.carrying is not None, len(o.tasks), o.id))
         moved, r.tasks = r.tasks, []
-        self.log(r.id, "robot-stopped", reassigned_to=heir.id, tasks=len(moved))
+        self.log(r.id, "robot-stopped", reassigned_to=heir.id, tasks=len(moved), recovered=block)
+        if block is not None:
+            moved.append(self._refeed(block, heir))
         restart = heir.done and bool(moved)
         heir.tasks = sorted(heir.tasks + moved, key=lambda t: t.seq)
         if heir.wake is not None and not heir.wake.triggered:
@@ -613,6 +622,31 @@ class Simulation:
         if restart:
             heir.done = False
             self.env.process(self._robot(heir))
+
+    def _refeed(self, block: int, robot: Robot) -> Task:
+        """The operator feeds ``block`` again ahead of every block not yet set down: if the next
+        block already lies at the feed and no robot is on its way to it, that one is taken back
+        too (the feed serves blocks in plan order). Returns ``robot``'s task to pick it up."""
+        pick = dataclasses.replace(self._fed_by[block], robot=robot.id)
+        col, cell = pick.cell[:2], pick.cell
+        queue = self._queues[col]
+        lying = self.ledger.loose.get(cell)
+        coming = any(o.task is not None and o.task.kind == "pick" and o.task.block == lying for o in self.robots)
+        if lying is not None and not coming:
+            self.ledger.unfeed(lying, cell)
+            self.work.take(cell)
+            self.fire(("taken", lying, cell))              # the operator's wait ends
+            self._signals.pop(("lies", lying, cell), None)
+            self._signals.pop(("taken", lying, cell), None)
+            queue.appendleft((lying, cell))
+            self.log(None, "unfed", block=lying, cell=list(cell))
+        for key in (("lies", block, cell), ("taken", block, cell)):
+            self._signals.pop(key, None)
+        queue.appendleft((block, cell))
+        if col not in self._feeding:
+            self.env.process(self._feed(col))
+        self._changed()
+        return pick
 
     def _block_offline(self, cell: Cell, at: float):
         """A block goes silent at ``at`` s; its neighbours' heartbeats find it and flash red."""

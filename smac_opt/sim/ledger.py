@@ -2,7 +2,9 @@
 
 A block has an identity from the moment the operator sets it down at a feed.
 It is then in exactly one place: *loose* on a cell (at a feed or a hand-off
-cell), in one robot's *gripper*, or *placed* for good. Every pick, hand-off
+cell), in one robot's *gripper*, *placed* for good, or back with the
+*operator* (taken from a stopped robot's gripper, or off a feed, to be fed
+again). Every pick, hand-off
 and placement moves it, and each move is checked: a pick takes the block
 from the cell where it lies, with an empty gripper; a placement or hand-off
 is made by the robot that holds it, into a cell that holds nothing; a cell
@@ -26,7 +28,8 @@ class LedgerError(SmacError):
 
 @dataclass(frozen=True)
 class Whereabouts:
-    """Where a block is: ``state`` "loose" (on ``cell``), "gripper" (of ``robot``) or "placed" (``cell``)."""
+    """Where a block is: ``state`` "loose" (on ``cell``), "gripper" (of ``robot``), "placed" (``cell``)
+    or "operator" (to be fed again)."""
 
     state: str
     cell: Cell | None = None
@@ -35,6 +38,8 @@ class Whereabouts:
     def __str__(self) -> str:
         if self.state == "gripper":
             return f"in robot {self.robot}'s gripper"
+        if self.state == "operator":
+            return "is with the operator, to be fed again"
         return f"{'lies loose' if self.state == 'loose' else 'is placed'} at {list(self.cell)}"
 
 
@@ -58,8 +63,8 @@ class BlockLedger:
             raise LedgerError(f"{what} into {list(cell)}, which holds block {b} ({self.where[b]})")
 
     def fed(self, block: int, cell: Cell) -> None:
-        """The operator sets a new block down, loose, in ``cell``."""
-        if block in self.where:
+        """The operator sets a new block (or one it took back) down, loose, in ``cell``."""
+        if block in self.where and self.where[block].state != "operator":
             raise LedgerError(f"block {block} is fed again, but it {self.where[block]}")
         self._require_empty(cell, f"block {block} is fed")
         self.where[block] = Whereabouts("loose", cell)
@@ -77,6 +82,20 @@ class BlockLedger:
         self.where[block] = Whereabouts("gripper", robot=robot)
         self.held[robot] = block
 
+    def recover(self, robot: int, block: int) -> None:
+        """The operator takes ``block`` out of the gripper of ``robot``, which has stopped."""
+        if self.held.get(robot) != block:
+            raise LedgerError(f"the operator takes block {block} from robot {robot}, but it {self.where.get(block)}")
+        del self.held[robot]
+        self.where[block] = Whereabouts("operator")
+
+    def unfeed(self, block: int, cell: Cell) -> None:
+        """The operator takes the loose ``block`` back off the feed cell ``cell``."""
+        if self.loose.get(cell) != block:
+            raise LedgerError(f"the operator takes block {block} back from {list(cell)}, but it {self.where.get(block)}")
+        del self.loose[cell]
+        self.where[block] = Whereabouts("operator")
+
     def release(self, robot: int, block: int, cell: Cell, *, placed: bool) -> None:
         """``robot`` sets its ``block`` into ``cell``: for good (``placed``) or loose (a hand-off)."""
         if self.held.get(robot) != block:
@@ -92,6 +111,7 @@ class BlockLedger:
         """What is wrong at the end of a run: blocks loose or carried, blueprint cells not placed."""
         out = [f"block {b} left loose at {list(c)}" for c, b in sorted(self.loose.items())]
         out += [f"robot {r} still holds block {b}" for r, b in sorted(self.held.items())]
+        out += [f"block {b} was never fed again" for b, w in sorted(self.where.items()) if w.state == "operator"]
         missing = sorted(set(blueprint) - set(self.placed))
         if missing:
             shown = ", ".join(str(list(c)) for c in missing[:5])

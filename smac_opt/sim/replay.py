@@ -24,8 +24,12 @@ never decrease along the log.
     ``geometry``, the `InchwormGeometry` fields; ``timing`` ``{"mode": "paper"
     | "ompl", "step_s", "engage_s", "disengage_s"}`` (s).
 ``fed`` (robot null)
-    ``block`` (a new int id) and ``cell``: the operator sets the block loose
-    on a feed column, in the empty cell on top of it (the cell below solid).
+    ``block`` (a new int id, or one the operator took back) and ``cell``: the
+    operator sets the block loose on a feed column, in the empty cell on top
+    of it (the cell below solid).
+``unfed`` (robot null)
+    ``block``, ``cell``: the operator takes a block lying loose on a feed
+    back (to feed a recovered block first); it is fed again later.
 ``step``
     ``start`` (s); ``anchor``, ``anchor_foot``: the docked foot that stays;
     ``foot``, the other foot, moves ``from`` (its face, or null if free)
@@ -48,7 +52,9 @@ never decrease along the log.
     ``stance``, ``foot`` (the one holding the block). Afterwards that foot is
     free and holds nothing.
 ``robot-stopped``
-    The operator lifts the robot off; it must hold no block and never acts again.
+    The operator lifts the robot off; it never acts again. ``recovered`` (block
+    id or null): the block it held, which the operator takes to feed again; it
+    must hold no other block.
 ``done``
     The robot finished. Other names (``update``, ``no-path``, ``moved`` ...) are ignored.
 
@@ -58,7 +64,7 @@ Ledger: each block is at a feed or loose on a cell, in one foot, or placed;
 a cell holds one block; picks take a block from where it lies; placements
 go into empty blueprint cells, against a solid face (floor or placed block,
 never a loose one) that faces the cell; at the end nothing is loose or
-carried and every blueprint cell is placed. Feet: steps start from the
+carried, none is left with the operator, and every blueprint cell is placed. Feet: steps start from the
 anchored face and foot, ``from`` is where the moving foot is, the carry
 fields match what the robot holds, docked faces are exposed and no face is
 docked by two feet; no block is set into a cell a docked face looks into.
@@ -252,6 +258,8 @@ class _Replay:
             return f"robot {w[1]} holds it in foot {w[2]}"
         if w[0] == "lifted":
             return f"it left with robot {w[1]}"
+        if w[0] == "operator":
+            return "the operator has it"
         return f"it {'lies' if w[0] == 'loose' else 'is placed'} at {_c(w[1])}"
 
     def dock(self, rid: int, foot: int, face: Face) -> None:
@@ -314,7 +322,7 @@ class _Replay:
                     self.flag(t, "a second site header")
                 return
             rid = ev.get("robot")
-            if handler is not _Replay.fed:
+            if handler not in (_Replay.fed, _Replay.unfed):         # the operator's
                 if rid not in self.robots:
                     raise _BadEvent(f"unknown robot {rid!r}")
                 if self.robots[rid].stopped:
@@ -350,7 +358,7 @@ class _Replay:
     def fed(self, t: float, rid, ev: dict) -> None:
         block, cell = int(_field(ev, "block")), _cell(_field(ev, "cell"))
         who = f"operator feeds block {block} at {_c(cell)}"
-        if block in self.where:
+        if block in self.where and self.where[block][0] != "operator":
             self.flag(t, f"{who}, but block {block} already exists ({self.describe(block)})")
         if cell[:2] not in self.feeds:
             self.flag(t, f"{who}, but {list(cell[:2])} is not a feed")
@@ -359,6 +367,13 @@ class _Replay:
             self.flag(t, f"{who}, but the cell below, {_c(below)}, is not solid")
         self.check_free_cell(t, who, cell)
         self.set_loose(block, cell)
+
+    def unfed(self, t: float, rid, ev: dict) -> None:
+        block, cell = int(_field(ev, "block")), _cell(_field(ev, "cell"))
+        if self.loose.get(cell) != block or cell[:2] not in self.feeds:
+            self.flag(t, f"operator takes block {block} back from {_c(cell)}, but {self.describe(block)}")
+        self.take(block)
+        self.where[block] = ("operator",)
 
     def step(self, t: float, rid: int, ev: dict) -> None:
         robot = self.robots[rid]
@@ -464,11 +479,15 @@ class _Replay:
 
     def robot_stopped(self, t: float, rid: int, ev: dict) -> None:
         robot = self.robots[rid]
+        recovered = ev.get("recovered")
         for foot, block in robot.held.items():
             if block is not None:
-                self.flag(t, f"robot {rid} is lifted off holding block {block} in foot {foot}")
-                self.where[block] = ("lifted", rid)
+                if block != recovered:
+                    self.flag(t, f"robot {rid} is lifted off holding block {block} in foot {foot}")
+                self.where[block] = ("operator",) if block == recovered else ("lifted", rid)
                 robot.held[foot] = None
+        if recovered is not None and self.where.get(recovered) != ("operator",):
+            self.flag(t, f"the operator recovers block {recovered} from robot {rid}, but {self.describe(recovered)}")
         for foot in (1, 2):
             self.undock(rid, foot)
         robot.stopped = True
@@ -496,6 +515,8 @@ class _Replay:
                 self.flag(t, f"at the end, block {block} lies loose at {_c(w[1])}")
             elif w[0] == "held":
                 self.flag(t, f"at the end, robot {w[1]} still holds block {block} in foot {w[2]}")
+            elif w[0] == "operator":
+                self.flag(t, f"at the end, block {block} is still with the operator")
         missing = sorted((c for c in self.blueprint if c not in self.placed), key=lambda c: (c[2], c[1], c[0]))
         if missing:
             more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
@@ -512,6 +533,7 @@ def _holding(held: dict[int, int]) -> str:
 
 _HANDLERS = {
     "fed": _Replay.fed,
+    "unfed": _Replay.unfed,
     "step": _Replay.step,
     "step-failed": _Replay.step_failed,
     "lifted": _Replay.lifted,

@@ -12,7 +12,7 @@ from smac_opt.errors import InvalidInputError
 from smac_opt.lattice import Face
 from smac_opt.navigation import FaceGraph, FaceStar
 from smac_opt.planning import plan_construction
-from smac_opt.sim import Faults, SimConfig, Simulation, simulate
+from smac_opt.sim import Faults, SimConfig, Simulation, replay, simulate
 from smac_opt.sim.ledger import Whereabouts
 from smac_opt.site import Site
 
@@ -95,7 +95,7 @@ def test_same_seed_same_log_other_seed_differs():
 def faces_never_shared(result, starts) -> bool:
     where = dict(enumerate(starts))
     for e in result.events:
-        if e["event"] == "moved":
+        if e["event"] in ("step", "moved"):          # the face a robot is anchored on after each step
             where[e["robot"]] = e["to"]
             standing = list(where.values())
             if len(standing) != len(set(standing)):
@@ -255,3 +255,31 @@ def test_bed_with_faults_and_a_robot_stopped_mid_run(blueprint_dir):
     free = simulate(plan)
     r = simulate(plan, faults=Faults(0.2, 0.05, ((0, free.makespan_s / 3),)))
     assert r.success and r.blocks_placed == 222, r.failure
+
+
+def test_a_robot_stopped_holding_a_block_hands_it_to_the_operator_who_feeds_it_first():
+    plan = plan_for(structures.plane(6, 6), 3)
+    free = simulate(plan)
+    pick = [e for e in free.events if e["event"] == "picked" and e["robot"] == 2][3]
+    # the stop comes during a pick: at the end of that task the robot holds the block
+    r = simulate(plan, faults=Faults(robot_stops=((2, (pick["start"] + pick["t"]) / 2),)))
+    assert r.success, r.failure
+    (stop,) = [e for e in r.events if e["event"] == "robot-stopped"]
+    held = stop["recovered"]
+    assert held == pick["block"] and stop["reassigned_to"] is not None
+    later = r.events[r.events.index(stop):]
+    fed = [e["block"] for e in later if e["event"] == "fed"]
+    unfed = [e["block"] for e in later if e["event"] == "unfed"]
+    # the block lying at the feed was taken back so the recovered one goes first, in plan order
+    assert len(unfed) == 1 and unfed[0] > held and fed[:2] == [held, unfed[0]]
+    picked = [e for e in later if e["event"] == "picked" and e["block"] == held]
+    assert [e["robot"] for e in picked] == [stop["reassigned_to"]]
+    placed = Counter(e["block"] for e in r.events if e["event"] == "placed")
+    assert set(placed.values()) == {1} and len(placed) == 36          # none lost, none twice
+    assert r.makespan_s > free.makespan_s
+    # the replay knows the operator's moves; a log that hides them is caught
+    assert replay(r.events).ok
+    hidden = [{k: v for k, v in e.items() if k != "recovered"} for e in r.events]
+    assert "lifted off holding block" in replay(hidden).first()
+    refeed = next(e for e in later if e["event"] == "fed" and e["block"] == held)
+    assert "but the operator has it" in replay([e for e in r.events if e is not refeed]).first()

@@ -7,6 +7,9 @@ import pytest
 from smac_opt.sim.ledger import BlockLedger, LedgerError
 
 
+FEED = (-1, -1, 0)
+
+
 def fed_ledger() -> BlockLedger:
     ledger = BlockLedger()
     ledger.fed(0, (-1, -1, 0))
@@ -55,3 +58,23 @@ def test_the_end_of_a_run_lists_what_is_left():
     problems = ledger.problems([(0, 0, 0), (1, 0, 0)])
     assert problems == ["block 0 left loose at [-1, -1, 0]", "robot 3 still holds block 1",
                         "2 blueprint cells never placed: [0, 0, 0], [1, 0, 0]"]
+
+
+def test_the_operator_takes_blocks_back_and_feeds_them_again():
+    ledger = BlockLedger()
+    ledger.fed(0, FEED)
+    ledger.pick(1, 0, FEED)
+    ledger.fed(1, FEED)
+    ledger.recover(1, 0)                      # robot 1 stopped holding block 0
+    ledger.unfeed(1, FEED)                    # the next block goes back too: block 0 is fed first
+    assert str(ledger.where[0]) == str(ledger.where[1]) == "is with the operator, to be fed again"
+    assert ledger.problems([]) == ["block 0 was never fed again", "block 1 was never fed again"]
+    ledger.fed(0, FEED)
+    ledger.pick(2, 0, FEED)
+    ledger.fed(1, FEED)
+    with pytest.raises(LedgerError, match="fed again, but it lies loose"):
+        ledger.fed(1, (5, 5, 0))
+    with pytest.raises(LedgerError, match="takes block 0 from robot 1"):
+        ledger.recover(1, 0)
+    with pytest.raises(LedgerError, match="takes block 0 back"):
+        ledger.unfeed(0, FEED)
