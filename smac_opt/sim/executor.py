@@ -322,12 +322,14 @@ class Simulation:
         return "Ferry" if r.task.purpose == "handoff" else "Build"
 
     def _update(self, ctx):
-        """Query the home block from the block under the robot's anchored foot and wait for the reply."""
+        """Query the home block from the block under the robot's anchored foot and wait for the reply.
+        With no route (that block, or every way to the home, offline) the robot goes on with the
+        task it has, without the update."""
         r = ctx.robot
         hops = self._hops(r.face.cell)
         if hops is None:
-            r.waiting_for = "a network route to the home block"
-            return False
+            self.log(r.id, "no-update", block=list(r.face.cell), why="no network route to the home block")
+            return True
         latency = 0.0
         for _ in range(2 * hops):  # query there, reply back, one hop at a time
             tries = 1 if self.faults.message_loss == 0 else int(self.rng.geometric(1 - self.faults.message_loss))

@@ -14,8 +14,12 @@ refuses robots and blocks the run does not have.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..errors import InvalidInputError
 from ..lattice import MAX_COORDINATE, Cell
@@ -103,6 +107,21 @@ class Faults:
                 raise InvalidInputError(f"cannot read fault {item!r}: expected e.g. step=0.2, robot=1@600, "
                                         "block=3:4:0@900") from None
         return cls(step, loss, tuple(robots), tuple(blocks))
+
+    def with_offline(self, cells, fraction: float, until_s: float, rng: np.random.Generator,
+                     after: Mapping[Cell, float] | None = None) -> Faults:
+        """These faults plus ``fraction`` of ``cells`` (rounded) going offline at uniform random
+        times in [``after[cell]``, ``until_s``) s (``after``: e.g. when each block was placed in a
+        fault-free run; default 0), drawn from ``rng``."""
+        cells = sorted(tuple(c) for c in cells)
+        if not 0 <= fraction <= 1 or not (math.isfinite(until_s) and until_s >= 0):
+            raise InvalidInputError(f"offline fraction must be in [0, 1] and the horizon finite >= 0, "
+                                    f"got {fraction!r} and {until_s!r}")
+        picks = rng.choice(len(cells), size=round(fraction * len(cells)), replace=False)
+        start = np.array([0.0 if after is None else min(after.get(cells[i], 0.0), until_s) for i in picks.tolist()])
+        times = rng.uniform(start, until_s)
+        extra = tuple((cells[i], float(t)) for i, t in sorted(zip(picks.tolist(), times.tolist())))
+        return dataclasses.replace(self, block_offline=self.block_offline + extra)
 
     def to_dict(self) -> dict:
         return {"step_failure": self.step_failure, "message_loss": self.message_loss,
