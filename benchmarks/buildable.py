@@ -78,7 +78,7 @@ def _row_text(r: dict) -> str:
 
 def _reason(text: str) -> str:
     """The kind of refusal: the first reason after the block, shortened."""
-    m = re.search(r"\((?:\d+x )?([^;)]*)", text)
+    m = re.search(r"\((?:\d+x )?((?:grip|walk)[^;)]*)", text)
     why = m.group(1) if m else text
     why = re.sub(r"from \S+ to \S+", "", why)
     return f"{text.split(':')[0][:60]}: {why[:90]}"

@@ -101,17 +101,18 @@ class TaskBuilder:
             return why
         route = {col for s in free.path.steps for col in _spanned(s.anchor.cell, s.target.cell)}
         in_way = [r for r, f in others.items() if f.cell[:2] in route]
-        if not in_way or not all(self._step_off(r, route) for r in in_way):
+        if not in_way or any(r in self.holding for r in in_way) \
+                or not all(self._step_off(r, route) for r in in_way):
             return why
+        others = [f for r, f in self.state.stance.items() if r != robot]
         try:
-            return self.work.walk(here, stance, start_foot=foot, occupied=self.state.stance.values(),
-                                  carry_foot=carry)
+            return self.work.walk(here, stance, start_foot=foot, occupied=others, carry_foot=carry)
         except NoPathError as exc:
             return f"walk: {_short(exc)}"
 
     def _step_off(self, robot: int, route: Collection[Column]) -> bool:
-        """Move idle ``robot`` off ``route`` (columns) to the nearest face nothing will be built on;
-        False when it cannot walk to one."""
+        """Move ``robot``, which holds nothing, off ``route`` (columns) to the nearest face nothing
+        will be built on; False when it cannot walk to one."""
         here = self.state.stance[robot].cell
         candidates = self.stances.nearest(robot, (here[0], here[1], here[2] + 1), avoid=route,
                                           remaining=self.remaining, park=True)
