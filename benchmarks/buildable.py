@@ -1,6 +1,7 @@
 """Every block accounted for: what gets built, checked by replaying each run's log (run by hand).
 
     python benchmarks/buildable.py table [--robots 1,2,4,8] [--faults step=0.2,loss=0.05] [--stop]
+                                         [--links paper|smac_code] [--only NAME,...]
     python benchmarks/buildable.py corpus [--n 200] [--robots 2]
     python benchmarks/buildable.py pyramid
 
@@ -25,7 +26,7 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from smac_opt import structures
+from smac_opt import InchwormGeometry, structures
 from smac_opt.errors import SmacError
 from smac_opt.planning import is_achievable, plan_construction
 from smac_opt.sim import Faults, replay, simulate
@@ -34,20 +35,22 @@ from smac_opt.site import Site
 BLUEPRINTS = Path(__file__).resolve().parents[2] / "shared" / "blueprints"
 
 
-def run_one(name: str, structure, robots: int, faults: str | None = None, stop_fraction: float | None = None
-            ) -> dict:
-    """Plan and simulate once; a dict row for the tables."""
+def run_one(name: str, structure, robots: int, faults: str | None = None, stop_fraction: float | None = None,
+            links: str = "paper") -> dict:
+    """Plan and simulate once (``links``: "paper" or "smac_code"); a dict row for the tables."""
     row = {"name": name, "blocks": len(structure), "robots": robots}
     t0 = time.perf_counter()
+    geometry = getattr(InchwormGeometry, links)()
     try:
-        plan = plan_construction(structure, site=Site.default(structure, robots), divisions="graph", name=name)
+        plan = plan_construction(structure, site=Site.default(structure, robots), divisions="graph", name=name,
+                                 geometry=geometry)
     except SmacError as exc:
         return {**row, "outcome": "refused", "reason": str(exc), "wall_s": time.perf_counter() - t0}
     spec = Faults.parse(faults)
     if stop_fraction is not None:
-        free = simulate(plan)
+        free = simulate(plan, geometry)
         spec = Faults(spec.step_failure, spec.message_loss, ((0, stop_fraction * free.makespan_s),))
-    result = simulate(plan, faults=spec)
+    result = simulate(plan, geometry, faults=spec)
     report = replay(result.events)
     return {**row, "outcome": "completed" if result.success else "FAILED", "placed": result.blocks_placed,
             "required": result.blocks_required, "makespan_h": result.makespan_s / 3600, "steps": result.steps,
@@ -91,12 +94,14 @@ def _jobs(fn, args: list[tuple], jobs: int) -> list[dict]:
         return list(pool.map(fn, *zip(*args)))
 
 
-def table(robot_counts: list[int], faults: str | None, stop: bool, jobs: int) -> None:
-    print(f"# blueprints and built-ins x robots {robot_counts}, faults {faults or 'none'}"
+def table(robot_counts: list[int], faults: str | None, stop: bool, jobs: int, links: str, only: str | None
+          ) -> None:
+    print(f"# blueprints and built-ins x robots {robot_counts}, {links} links, faults {faults or 'none'}"
           f"{', robot 0 stops at 1/3 of the run' if stop else ''} - Python {platform.python_version()}")
     print(f"{'structure':>16} {'blocks':>5} {'n':>3}  outcome   placed/req  makespan     wall")
-    args = [(name, s, n, faults, 1 / 3 if stop and n > 1 else None) for name, s in named_structures()
-            for n in robot_counts]
+    names = None if only is None else set(only.split(","))
+    args = [(name, s, n, faults, 1 / 3 if stop and n > 1 else None, links) for name, s in named_structures()
+            for n in robot_counts if names is None or name in names]
     for r in _jobs(run_one, args, jobs):
         print(_row_text(r), flush=True)
 
@@ -153,10 +158,12 @@ def main() -> None:
     parser.add_argument("--stop", action="store_true")
     parser.add_argument("--n", type=int, default=200)
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--links", choices=("paper", "smac_code"), default="paper")
+    parser.add_argument("--only", default=None, help="structure names, comma-separated")
     a = parser.parse_args()
     counts = [int(v) for v in a.robots.split(",")]
     if a.what == "table":
-        table(counts, a.faults, a.stop, a.jobs)
+        table(counts, a.faults, a.stop, a.jobs, a.links, a.only)
     elif a.what == "corpus":
         corpus_run(a.n, counts[0], a.jobs)
     else:
