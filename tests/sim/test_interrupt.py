@@ -74,7 +74,15 @@ def test_ctrl_c_while_writing_leaves_no_file_and_no_folder_it_made(monkeypatch, 
     assert [p.name for p in out.iterdir()] == ["summary.json"] and (out / "summary.json").read_text() == "{}"
 
 
-def test_ctrl_c_during_the_final_renames_is_held_until_all_three_are_in(monkeypatch, tiny, tmp_path):
+@pytest.fixture
+def terminal_sigint():
+    """SIGINT raises KeyboardInterrupt, as in a terminal (a run started with nohup inherits it ignored)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+def test_ctrl_c_during_the_final_renames_is_held_until_all_three_are_in(monkeypatch, tiny, tmp_path, terminal_sigint):
     out = tmp_path / "run"
     real = os.replace
 
@@ -89,12 +97,14 @@ def test_ctrl_c_during_the_final_renames_is_held_until_all_three_are_in(monkeypa
     assert r.stderr.strip().splitlines() == [
         f"smac: error: interrupted after summary.json, events.jsonl, run.png were written to {out}"]
     assert sorted(p.name for p in out.iterdir()) == ["events.jsonl", "run.png", "summary.json"]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler     # restored after the renames
 
 
 ANNOUNCED = """
-import sys
+import signal, sys
 from smac_opt.cli import main, simulate
+
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal, even when started with nohup
 
 real = simulate.run_simulation
 
