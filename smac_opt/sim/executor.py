@@ -401,8 +401,16 @@ class Simulation:
             holder = self.docked.get(goal, r.id)
             if holder != r.id:  # wait for the robot on the stance to leave (a finished one makes way)
                 r.waiting_for = f"face {goal} (robot {holder} stands there)"
-                if self.robots[holder].done and self.robots[holder].alive:
-                    self._make_way(self.robots[holder], goal)
+                other = self.robots[holder]
+                if other.done and other.alive:
+                    self._make_way(other, goal)
+                elif other.task is not None and other.task.stance == r.face and r.id < holder:
+                    # each wants the other's face: the lower id steps aside and lets it by
+                    spot = self._aside(r, {goal})
+                    if spot is not None:
+                        self.log(r.id, "step-aside", to=str(spot), lets=holder)
+                        yield from self._walk_to(r, spot, max_retries=1)
+                        continue
                 yield self._change
                 continue
             try:
@@ -471,17 +479,24 @@ class Simulation:
         face of a finished column that no one stands on or is filling."""
         if robot.task is not None and robot.task.purpose == "make-way":
             return
+        top = self._aside(robot, {face})
+        if top is not None:
+            robot.tasks.append(Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0))
+            robot.done = False
+            self.env.process(self._robot(robot))
+
+    def _aside(self, robot: Robot, avoid) -> Face | None:
+        """The nearest top face of a finished column, not a feed nor in ``avoid``, that ``robot``
+        may dock on now (among the 12 nearest), or None."""
         todo = {(c[0], c[1]) for c in self.blueprint if c not in self.placed_at}
         fl, here = self.plan.site.floor, robot.face.cell
         spots = sorted(((abs(x - here[0]) + abs(y - here[1]), x, y) for x, y in fl.columns()
                         if (x, y) not in todo and (x, y) not in self.plan.site.feeds), key=lambda k: k[0])
         for _, x, y in spots[:12]:
             top = self.work.top_of((x, y))
-            if top != face and top not in self.docked and self._can_dock(robot, top):
-                robot.tasks.append(Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0))
-                robot.done = False
-                self.env.process(self._robot(robot))
-                return
+            if top not in avoid and top != robot.face and top not in self.docked and self._can_dock(robot, top):
+                return top
+        return None
 
     def _step(self, r: Robot, step, motion, nav):
         """One inching step: reserve the target face, take the time (repeating failed carrying
