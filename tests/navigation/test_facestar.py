@@ -77,9 +77,13 @@ def test_paths_revalidate_step_by_step(name, structure, start, goal):
 
 
 def test_walking_upside_down_uses_the_underside():
+    # from one end of the deck's underside to the other: the robot hangs by both feet, and every
+    # stride goes from an underside face to an underside face (a walk over the deck's top would
+    # need side faces); the goal alone being a -z face would prove nothing
     s = structures.bridge(span=4, width=2, pier_height=3, cantilever=0)
-    path = FaceStar(s, G).path(FLOOR(3, 0), Face((3, 1, 3), D.NZ))
-    assert any(step.target.direction is D.NZ for step in path.steps)
+    path = FaceStar(s, G).path(Face((1, 0, 3), D.NZ), Face((4, 1, 3), D.NZ))
+    assert path.steps and all(st.anchor.direction is D.NZ and st.target.direction is D.NZ for st in path.steps)
+    revalidate(s, path)
 
 
 def brute_force_steps(structure: Structure, start: Face, goal: Face) -> int | None:
