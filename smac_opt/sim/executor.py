@@ -44,7 +44,7 @@ import simpy
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
-from ..lattice import DIRECTIONS, Cell, Direction, Face, offset
+from ..lattice import DIRECTIONS, Cell, Face, offset
 from ..navigation.worksite import Worksite, top_face
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
@@ -653,17 +653,20 @@ class Simulation:
             self.ledger.unfeed(lying, cell)
             self.work.take(cell)
             self.fire(("taken", lying, cell))              # the operator's wait ends
-            self._signals.pop(("lies", lying, cell), None)
-            self._signals.pop(("taken", lying, cell), None)
+            self._forget(lying, cell)
             queue.appendleft((lying, cell))
             self.log(None, "unfed", block=lying, cell=list(cell))
-        for key in (("lies", block, cell), ("taken", block, cell)):
-            self._signals.pop(key, None)
+        self._forget(block, cell)
         queue.appendleft((block, cell))
         if col not in self._feeding:
             self.env.process(self._feed(col))
         self._changed()
         return pick
+
+    def _forget(self, block: int, cell: Cell) -> None:
+        """``block`` will be set down at ``cell`` again: its lies/taken signals start over."""
+        for key in (("lies", block, cell), ("taken", block, cell)):
+            self._signals.pop(key, None)
 
     def _block_offline(self, cell: Cell, at: float):
         """A block goes silent at ``at`` s; its neighbours' heartbeats find it and flash red."""
