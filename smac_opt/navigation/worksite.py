@@ -92,6 +92,14 @@ class Worksite:
         self._loose_faces.difference_update(Face(cell, d) for d in DIRECTIONS)
         self.navigator.update(self.graph.without_block(cell))
 
+    def remove(self, cell: Cell) -> None:
+        """The placed block at ``cell`` is taken out (a failed block being replaced)."""
+        self.placed.remove(cell)
+        self.navigator.update(self.graph.without_block(cell))
+        i, j = cell[0] - self.floor.x0, cell[1] - self.floor.y0
+        if 0 <= i < self.floor.shape[0] and 0 <= j < self.floor.shape[1]:
+            self.heights[i, j] = max((c[2] + 1 for c in self.placed if c[:2] == cell[:2]), default=0)
+
     def top_of(self, column) -> Face:
         """The top face of a floor column: of its highest placed block, or of the floor."""
         x, y = column
@@ -109,6 +117,16 @@ class Worksite:
         query = StepQuery(stance, foot, None, target, Carry.TIP if holding else Carry.NONE)
         verdict = self.navigator.checker.check(query, None)
         return verdict if isinstance(verdict, str) else None
+
+    def removal(self, stance: Face, cell: Cell, attach: Face, *, foot: Foot = Foot.ONE) -> str | None:
+        """None if a robot anchored on ``stance`` can take the placed block at ``cell`` out, else the
+        reason: the reverse of setting it against ``attach``, so `grip` with the block held and
+        its cell empty."""
+        self.remove(cell)
+        try:
+            return self.grip(stance, attach, holding=True, foot=foot)
+        finally:
+            self.add(cell)
 
     def walk(self, start: Face, goal: Face, *, carry_foot: Foot | None = None, start_foot: Foot = Foot.ONE,
              start_source: Face | None = None, occupied: Iterable[Face] = (), motions: bool = False

@@ -4,6 +4,9 @@ Kinds and purposes:
 
 * ``pick`` / ``feed``: take the block the operator set down at a feed column;
 * ``pick`` / ``handoff``: take a block a neighbouring robot left at a hand-off cell;
+* ``pick`` / ``remove``: take a failed block out of the structure (simulator: the reverse
+  of its placement, from a stance that grips its ``attach`` face);
+* ``place`` / ``return``: hand a removed block to the operator at a feed (simulator);
 * ``place`` / ``build``: set the block into its blueprint cell;
 * ``place`` / ``handoff``: leave the block at a hand-off cell for the next robot (ferrying);
 * ``move`` / ``disperse``: walk to the claimed division at the start of a round;
@@ -24,7 +27,8 @@ from dataclasses import dataclass
 from ..errors import InvalidInputError
 from ..lattice import Cell, Face
 
-KINDS = {"pick": ("feed", "handoff"), "place": ("build", "handoff"), "move": ("disperse", "step-aside", "make-way")}
+KINDS = {"pick": ("feed", "handoff", "remove"), "place": ("build", "handoff", "return"),
+         "move": ("disperse", "step-aside", "make-way")}
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,13 @@ the site and names both feet of every step, so `replay` can check a run
 without the executor. A stopped robot's remaining tasks are merged, in plan
 order, into the queue of the robot that takes over; a robot waiting for
 something an earlier task of that queue provides sets its task aside.
+
+A block that goes offline is found by its neighbours' heartbeats (paper
+§III-D). If no block has been set against it, a robot replaces it: it takes
+the block out (the reverse of its placement), carries it to a feed, hands it
+to the operator, and sets a fresh block in its place; until then nothing is
+set against the cell or stood on it. A failed block that has been built
+upon, or a floor block, stays, and messages route around it.
 """
 
 from __future__ import annotations
@@ -44,7 +51,7 @@ import simpy
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
-from ..lattice import DIRECTIONS, Cell, Face, offset
+from ..lattice import DIRECTIONS, Cell, Direction, Face, offset
 from ..navigation.worksite import Worksite, top_face
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
@@ -62,6 +69,10 @@ PAPER_STEP_S = 40.0
 TIMINGS = ("paper", "ompl")
 BEHAVIOURS = ("Update", "Move", "Wait", "Build", "Ferry")
 LOG_VERSION = 1
+MAX_DEADLOCK_BREAKS = 1_000
+"""Times a run in which every robot waits may ask robots to step aside (`_break_deadlock`)."""
+REPAIR_SEQ = -(10**9)
+"""Sequence numbers of replacement tasks start here: before every plan task, in the order queued."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +126,11 @@ class Robot:
     failed_steps: int = 0
     ferried: int = 0
     waiting_for: str = ""
+    stuck: bool = False               # it waits for something another robot or the operator does
+    blocked_by: Face | None = None    # the face, another robot's, it waits to have free
+    can_give_way: bool = False        # it waits where it may walk aside for a while (`_give_way`)
+    give_way: Face | None = None      # asked to step off this face (deadlock breaking)
+    giving_way: bool = False          # walking aside now: not asked again, no waiting for holes
     task: Task | None = None
     done: bool = False
     wake: simpy.Event | None = None
@@ -169,6 +185,18 @@ class Simulation:
         self._before = _earlier_on_same_cells(self.tasks)
         self._round_placed: dict[int, int] = defaultdict(int)
         self._progress = None
+        self._placement: dict[Cell, Task] = {}           # each placed cell's placement, with its real stance
+        self._attached_on: dict[Cell, set[Cell]] = defaultdict(set)   # cell -> cells set against it
+        self._picking: set[Cell] = set()                 # cells a robot is taking a loose block from now
+        self.removing: set[Cell] = set()                 # cells whose (failed) block is being taken out now
+        self._holes: set[Cell] = set()                   # cells taken out, their fresh block not set yet
+        self._repairing: Cell | None = None              # the failed block being replaced now
+        self._waiting_repairs: deque[Cell] = deque()     # failed blocks found meanwhile, in order
+        self._asked: set[tuple[int, Face]] = set()       # robots asked to give way since the last placement
+        self._watching, self._breaks = False, 0
+        self._fresh: dict[int, int] = {}                 # failed block -> the block that replaces it
+        self._next_block = 1 + max((t.block for t in self.tasks if t.block is not None), default=-1)
+        self._repair_seq = REPAIR_SEQ
 
     # ---- signals: one SimPy event per fact, made on first use ----------------------------------------
     def signal(self, key) -> simpy.Event:
@@ -255,15 +283,19 @@ class Simulation:
             if b is not None:
                 if cell in self.ledger.placed:
                     raise LedgerError(f"{who} sets a block into {list(cell)}, where block {b} is placed")
-                if robot is not None:
+                if robot is None:
+                    yield self.signal(("taken", b, cell))
+                else:
                     robot.waiting_for = f"cell {list(cell)} to be cleared of block {b}"
-                yield self.signal(("taken", b, cell))
+                    yield from self._waiting(robot, self.signal(("taken", b, cell)), give_way=False)
                 continue
             under = [f for f in self._faces_into(cell) if f in self.docked and self.docked[f] != getattr(robot, "id", -1)]
             if under:
-                if robot is not None:
+                if robot is None:
+                    yield self._change
+                else:
                     robot.waiting_for = f"robot {self.docked[under[0]]} to leave {under[0]}"
-                yield self._change
+                    yield from self._waiting(robot, self._change, blocked_by=under[0], give_way=False)
                 continue
             return
 
@@ -345,7 +377,7 @@ class Simulation:
         k = self._round_of.get(t.seq, 0)
         if k > 0:  # reactive replanning (paper §IV-A): a round starts when the one before is built
             need.append(("round built", k - 1))
-        if t.kind == "pick":
+        if t.kind == "pick" and t.purpose != "remove" and t.seq >= 0:  # a replacement's pick waits at the feed
             need.append(("lies", t.block, t.cell))
         if t.kind == "place" and t.attach is not None and t.attach.cell[2] >= 0:
             need.append(("placed", t.attach.cell))
@@ -355,24 +387,79 @@ class Simulation:
 
     def _ready(self, ctx) -> bool:
         t = ctx.robot.task
-        free = self.docked.get(t.stance, ctx.robot.id) == ctx.robot.id
-        return free and all(self.signal(k).triggered for k in self._requirements(t))
+        return self._stance_free(ctx.robot) and all(self.signal(k).triggered for k in self._requirements(t))
+
+    def _stance_free(self, r: Robot) -> bool:
+        """No other robot stands on the task's stance; a replacement's stance need not be free
+        (the robot may grip from another, or ask the one there to step aside: `_move`)."""
+        return self.docked.get(r.task.stance, r.id) == r.id or r.task.seq < 0
 
     def _wait(self, ctx):
         r, t = ctx.robot, ctx.robot.task
-        for key in self._requirements(t):
-            while not self.signal(key).triggered:
-                r.waiting_for = f"{key[0]} {' '.join(str(list(v)) if isinstance(v, tuple) else str(v) for v in key[1:])}"
-                if r.carrying is None and r.tasks and r.tasks[0].seq < t.seq:
-                    ctx.set_aside = True
-                    return False
-                r.wake = self.env.event()
-                yield self.signal(key) | r.wake
-        while self.docked.get(t.stance, r.id) != r.id:
+        while (key := next((k for k in self._requirements(r.task) if not self.signal(k).triggered), None)):
+            # r.task, not t: a block it waits for may have been swapped for another (`_swap`)
+            r.waiting_for = f"{key[0]} {' '.join(str(list(v)) if isinstance(v, tuple) else str(v) for v in key[1:])}"
+            if r.carrying is None and r.tasks and r.tasks[0].seq < t.seq:
+                ctx.set_aside = True
+                return False
+            r.wake = self.env.event()
+            yield from self._waiting(r, self.signal(key) | r.wake)
+        while not self._stance_free(r):
             r.waiting_for = f"face {t.stance} (robot {self.docked[t.stance]} stands there)"
-            yield self._change
+            yield from self._waiting(r, self._change, blocked_by=t.stance)
         r.waiting_for = ""
         return True
+
+    def _waiting(self, r: Robot, event, *, blocked_by: Face | None = None, give_way: bool = True):
+        """Wait for ``event``; with ``give_way`` the robot may be asked to step aside meanwhile,
+        and does so before it goes on. When every working robot waits while a failed block is
+        being replaced (work out of plan order), `_watch` looks for a robot to ask."""
+        r.stuck, r.blocked_by, r.can_give_way = True, blocked_by, give_way and not r.giving_way
+        if self._repairing is not None and not self._watching and \
+                all(o.stuck for o in self.robots if o.alive and not o.done):
+            self._watching = True
+            self.env.process(self._watch())
+        yield event
+        r.stuck, r.blocked_by, r.can_give_way = False, None, False
+        if r.give_way is not None:
+            yield from self._give_way(r)
+
+    def _watch(self):
+        """Once the events of this instant are done, break a wait-for cycle if every working robot
+        still waits (`_break_deadlock`), at most ``MAX_DEADLOCK_BREAKS`` times in a run."""
+        yield self.env.timeout(0)
+        self._watching = False
+        if all(o.stuck for o in self.robots if o.alive and not o.done) and self._breaks < MAX_DEADLOCK_BREAKS:
+            self._breaks += self._break_deadlock()
+
+    def _give_way(self, r: Robot):
+        """Step off ``r.give_way`` to the nearest free finished column top, holding a block or not."""
+        face, r.give_way = r.give_way, None
+        spot = self._aside(r, {face})
+        if spot is not None and r.face == face:
+            self.log(r.id, "give-way", to=str(spot), frees=str(face))
+            r.giving_way = True
+            yield from self._walk_to(r, spot, max_retries=1)
+            r.giving_way = False
+
+    def _break_deadlock(self) -> bool:
+        """Every robot waits: ask each robot that stands on a face another waits for, and waits
+        where it may walk, to step off it; if none can be asked (or all were, since the last
+        placement), ask the waiting robots themselves, one by one: one may stand in the way of
+        the robot it waits for. False if no robot is left to ask (a true deadlock)."""
+        working = [r for r in self.robots if r.alive and not r.done]
+        asks = [(self.robots[self.docked[r.blocked_by]], r.blocked_by) for r in working if r.blocked_by in self.docked]
+        asks = [(o, f) for o, f in asks if o.can_give_way and (o.id, f) not in self._asked]
+        if not asks:
+            asks = [(r, r.face) for r in working if r.can_give_way and (r.id, r.face) not in self._asked][:1]
+        for other, face in asks:
+            other.give_way = face
+            self._asked.add((other.id, face))
+            if other.wake is not None and not other.wake.triggered:
+                other.wake.succeed()
+        if asks:
+            self._changed()
+        return bool(asks)
 
     def _undock(self, face: Face | None, robot: Robot) -> None:
         if face is not None and self.docked.get(face) == robot.id:
@@ -380,16 +467,25 @@ class Simulation:
             self._changed()
 
     def _others(self, robot: Robot) -> list[Face]:
-        """Faces ``robot`` may not step on: other robots' feet, and faces of cells being filled."""
+        """Faces ``robot`` may not step on: other robots' feet, faces of cells being filled and of
+        blocks being taken out."""
         return ([f for f, rid in self.docked.items() if rid != robot.id]
-                + [f for cell in self.filling for f in self._faces_into(cell)])
+                + [f for cell in self.filling for f in self._faces_into(cell)]
+                + [Face(cell, d) for cell in self.removing for d in DIRECTIONS])
 
     def _can_dock(self, robot: Robot, face: Face) -> bool:
         return (self.docked.get(face, robot.id) == robot.id and face.facing_cell not in self.filling
-                and self.work.standable(face))
+                and face.cell not in self.removing and self.work.standable(face))
 
     def _move(self, ctx):
-        return (yield from self._walk_to(ctx.robot, ctx.robot.task.stance))
+        r, t = ctx.robot, ctx.robot.task
+        taken = not self.work.standable(t.stance) or t.stance in self.docked
+        if t.seq < 0 and t.purpose in ("remove", "build") and taken:
+            # a replacement's stance, chosen when it was queued, is covered or taken now: grip from
+            # another if one is free (a robot standing there may be waiting for this robot's work)
+            if (yield from self._regrip(r, t)):
+                return True
+        return (yield from self._walk_to(r, t.stance))
 
     def _walk_to(self, r: Robot, goal: Face, max_retries: int | None = None):
         """Walk to ``goal``; on no path (robots or loose blocks in the way), wait for the site to
@@ -398,6 +494,10 @@ class Simulation:
         ompl = self.config.timing == "ompl"
         retries, pending = 0, None      # pending: the planned step a broken-off walk stopped before
         while not r.at(goal):
+            if goal.cell[2] >= 0 and not self.signal(("placed", goal.cell)).triggered:
+                r.waiting_for = f"block {list(goal.cell)}, being replaced, to stand on"
+                yield from self._waiting(r, self.signal(("placed", goal.cell)))
+                continue
             holder = self.docked.get(goal, r.id)
             if holder != r.id:  # wait for the robot on the stance to leave (a finished one makes way)
                 r.waiting_for = f"face {goal} (robot {holder} stands there)"
@@ -411,7 +511,7 @@ class Simulation:
                         self.log(r.id, "step-aside", to=str(spot), lets=holder)
                         yield from self._walk_to(r, spot, max_retries=1)
                         continue
-                yield self._change
+                yield from self._waiting(r, self._change, blocked_by=goal)
                 continue
             try:
                 nav = self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
@@ -425,8 +525,19 @@ class Simulation:
                     yield from self._step(r, *pending)
                     pending = None
                     continue
-                retries += 1
                 r.waiting_for = f"a path to {goal} ({exc})"
+                if self._repairing is not None:   # out of plan: robots that have finished may be in the way
+                    for other in self.robots:
+                        if other.alive and other.done and other.face.cell[2] >= 0:
+                            self._park(other)
+                own = r.task.cell if r.task is not None and r.task.seq < 0 else None   # a replacement's own
+                holes = [self.signal(("placed", c)) for c in sorted(self._holes - {own})]
+                if holes and not r.giving_way:
+                    # a failed block is out of the structure: the way may pass there once it is back
+                    self.log(r.id, "no-path", goal=str(goal), attempt=retries, waits_for="a replaced block")
+                    yield from self._waiting(r, self.env.any_of(holes) | self._change)
+                    continue
+                retries += 1
                 self.log(r.id, "no-path", goal=str(goal), attempt=retries)
                 if retries > max_retries:
                     return False
@@ -444,7 +555,15 @@ class Simulation:
         yield from self._lift_trailing(r)
         return True
 
-    def _regrip(self, r: Robot, t: Task, target: Face):
+    def _grip(self, stance: Face, t: Task, foot: Foot = Foot.ONE) -> str | None:
+        """Why a robot anchored on ``stance`` by ``foot`` cannot do ``t``'s pick or placement, or None."""
+        if t.purpose == "remove":
+            return self.work.removal(stance, t.cell, t.attach, foot=foot)
+        if t.kind == "place":
+            return self.work.grip(stance, t.attach, holding=True, foot=foot)
+        return self.work.grip(stance, top_face(t.cell), holding=False, foot=foot)
+
+    def _regrip(self, r: Robot, t: Task):
         """The planned stance no longer grips (blocks placed since, out of plan order, are in the
         way): walk to the nearest other top face that does, if one can be reached. True on success."""
         fl, (tx, ty, _) = self.plan.site.floor, t.cell
@@ -455,11 +574,11 @@ class Simulation:
             face = self.work.top_of((x, y))
             if face == r.face or not self._can_dock(r, face) or face in self.docked:
                 continue
-            if self.work.grip(face, target, holding=t.kind == "place") is not None:
+            if self._grip(face, t) is not None:
                 continue
             self.log(r.id, "regrip", stance=str(face), planned=str(t.stance))
             if (yield from self._walk_to(r, face, max_retries=1)) and \
-                    self.work.grip(r.face, target, holding=t.kind == "place", foot=r.foot) is None:
+                    self._grip(r.face, t, r.foot) is None:
                 return True
         return False
 
@@ -481,9 +600,21 @@ class Simulation:
             return
         top = self._aside(robot, {face})
         if top is not None:
-            robot.tasks.append(Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0))
-            robot.done = False
-            self.env.process(self._robot(robot))
+            self._assign(robot, [Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0)])
+
+    def _park(self, robot: Robot) -> None:
+        """A robot that has finished walks off the structure to the nearest free floor face
+        outside the blueprint (not a feed), where it is in no one's way."""
+        cols = {(c[0], c[1]) for c in self.blueprint} | set(self.plan.site.feeds)
+        here = robot.face.cell
+        spots = sorted((abs(x - here[0]) + abs(y - here[1]), x, y) for x, y in self.plan.site.floor.columns()
+                       if (x, y) not in cols)
+        for _, x, y in spots:
+            face = Face((x, y, -1), Direction.PZ)
+            if face not in self.docked and self._can_dock(robot, face):
+                self.log(robot.id, "park", to=str(face))
+                self._assign(robot, [Task(-1, robot.id, "move", "make-way", face, None, None, None, 0, None, 0)])
+                return
 
     def _aside(self, robot: Robot, avoid) -> Face | None:
         """The nearest top face of a finished column, not a feed nor in ``avoid``, that ``robot``
@@ -538,20 +669,30 @@ class Simulation:
         r, t = ctx.robot, ctx.robot.task
         if t.kind == "move":
             return True
+        if t.purpose == "return":
+            yield from self._return(r, t)
+            return True
+        if t.purpose == "remove" and not (yield from self._until_removable(r, t)):
+            return True
         if t.kind == "place":
             yield from self._until_settable(t.cell, f"robot {r.id}", r)
-        target = top_face(t.cell) if t.kind == "pick" else t.attach
-        why = self.work.grip(r.face, target, holding=t.kind == "place", foot=r.foot)
-        if why is not None and not (yield from self._regrip(r, t, target)):
+        elif t.purpose != "remove":
+            t = yield from self._until_lies(r, t)
+            self._picking.add(t.cell)       # from now on no one takes this block instead
+        why = self._grip(r.face, t, r.foot)
+        if why is not None and not (yield from self._regrip(r, t)):
             raise LedgerError(f"robot {r.id} cannot {t.kind} block {t.block} at {list(t.cell)} from "
                               f"{t.stance}: {why}")
         start = self.env.now
-        if t.kind == "place":
-            self.filling.add(t.cell)
+        busy = self.filling if t.kind == "place" else self.removing if t.purpose == "remove" else self._picking
+        busy.add(t.cell)
         yield self.env.timeout(self.config.engage_s + self.config.disengage_s)
-        self.filling.discard(t.cell)
+        busy.discard(t.cell)
         data = {"start": start, "block": t.block, "cell": list(t.cell), "stance": str(r.face),
                 "foot": int(r.free_foot)}
+        if t.purpose == "remove":
+            self._take_out(r, t, data)
+            return True
         if t.kind == "pick":
             self.ledger.pick(r.id, t.block, t.cell)
             self.work.take(t.cell)
@@ -575,11 +716,19 @@ class Simulation:
 
     def _place(self, robot: Robot, t: Task, data: dict) -> None:
         cell = t.cell
+        self._asked.clear()
+        if cell in self._holes:
+            self._holes.discard(cell)
+            self._next_repair()
         self.placed_at[cell] = self.env.now
-        k = self._round_of[t.seq]
-        self._round_placed[k] += 1
-        if self._round_placed[k] == self._round_builds[k]:
-            self.fire(("round built", k))
+        self._placement[cell] = dataclasses.replace(t, stance=robot.face)
+        if t.attach.cell[2] >= 0:
+            self._attached_on[t.attach.cell].add(cell)
+        if t.seq in self._round_of:  # not a replacement
+            k = self._round_of[t.seq]
+            self._round_placed[k] += 1
+            if self._round_placed[k] == self._round_builds[k]:
+                self.fire(("round built", k))
         self.work.add(cell)
         self.network.add_block(cell)
         self._hops_cache = None
@@ -619,26 +768,39 @@ class Simulation:
         r.alive, r.done = False, True
         for face in [f for f, rid in self.docked.items() if rid == r.id]:
             self._undock(face, r)
-        heirs = [o for o in self.robots if o.alive]
+        heir = self._taker()
         block, r.carrying, r.carry_foot = r.carrying, None, None
+        failed = block in self._fresh          # a failed block on its way back: the operator keeps it
         if block is not None:
-            self.ledger.recover(r.id, block)
-        if not heirs:
-            self.log(r.id, "robot-stopped", reassigned_to=None, tasks=len(r.tasks), recovered=block)
+            (self.ledger.collect if failed else self.ledger.recover)(r.id, block)
+        kept = {"recovered": None, "collected": block} if failed else {"recovered": block}
+        if heir is None:
+            self.log(r.id, "robot-stopped", reassigned_to=None, tasks=len(r.tasks), **kept)
             self.failure = f"robot {r.id} stopped and no robot is left"
             return
-        heir = min(heirs, key=lambda o: (o.carrying is not None, len(o.tasks), o.id))
         moved, r.tasks = r.tasks, []
-        self.log(r.id, "robot-stopped", reassigned_to=heir.id, tasks=len(moved), recovered=block)
-        if block is not None:
+        self.log(r.id, "robot-stopped", reassigned_to=heir.id, tasks=len(moved), **kept)
+        if failed:
+            moved = [t for t in moved if not (t.purpose == "return" and t.block == block)]
+            self._feed_first(self._fresh[block], self._fed_by[self._fresh[block]].cell)
+        elif block is not None:
             moved.append(self._refeed(block, heir))
-        restart = heir.done and bool(moved)
-        heir.tasks = sorted(heir.tasks + moved, key=lambda t: t.seq)
-        if heir.wake is not None and not heir.wake.triggered:
-            heir.wake.succeed()
+        self._assign(heir, moved)
+
+    def _taker(self) -> Robot | None:
+        """The robot that takes on extra work: a live one with empty hands and the fewest tasks."""
+        alive = [o for o in self.robots if o.alive]
+        return min(alive, key=lambda o: (o.carrying is not None, len(o.tasks), o.id)) if alive else None
+
+    def _assign(self, robot: Robot, tasks: list[Task]) -> None:
+        """Merge ``tasks`` into ``robot``'s queue in sequence order; wake it, or start it again."""
+        restart = robot.done and bool(tasks)
+        robot.tasks = sorted(robot.tasks + tasks, key=lambda t: t.seq)
+        if robot.wake is not None and not robot.wake.triggered:
+            robot.wake.succeed()
         if restart:
-            heir.done = False
-            self.env.process(self._robot(heir))
+            robot.done = False
+            self.env.process(self._robot(robot))
 
     def _refeed(self, block: int, robot: Robot) -> Task:
         """The operator feeds ``block`` again ahead of every block not yet set down: if the next
@@ -648,7 +810,8 @@ class Simulation:
         col, cell = pick.cell[:2], pick.cell
         queue = self._queues[col]
         lying = self.ledger.loose.get(cell)
-        coming = any(o.task is not None and o.task.kind == "pick" and o.task.block == lying for o in self.robots)
+        coming = any(o.alive and o.task is not None and o.task.kind == "pick" and o.task.block == lying
+                     for o in self.robots)
         if lying is not None and not coming:
             self.ledger.unfeed(lying, cell)
             self.work.take(cell)
@@ -656,12 +819,17 @@ class Simulation:
             self._forget(lying, cell)
             queue.appendleft((lying, cell))
             self.log(None, "unfed", block=lying, cell=list(cell))
+        self._feed_first(block, cell)
+        return pick
+
+    def _feed_first(self, block: int, cell: Cell) -> None:
+        """The operator sets ``block`` down at ``cell`` (a feed) before every block not yet set down."""
+        col = cell[:2]
         self._forget(block, cell)
-        queue.appendleft((block, cell))
+        self._queues[col].appendleft((block, cell))
         if col not in self._feeding:
             self.env.process(self._feed(col))
         self._changed()
-        return pick
 
     def _forget(self, block: int, cell: Cell) -> None:
         """``block`` will be set down at ``cell`` again: its lies/taken signals start over."""
@@ -684,7 +852,128 @@ class Simulation:
         yield self.network.declared(cell)
         self.log(None, "block-failure-detected", cell=list(cell),
                  by=[list(n) for n in self.network.graph.neighbors(cell) if self.network.led[n] is Led.NEIGHBOUR_FAILED])
-        self.log(None, "replacement-queued", cell=list(cell))
+        self._replace(cell)
+
+    # ---- replacing a failed block --------------------------------------------------------------------
+    def _kept_because(self, cell: Cell) -> str | None:
+        """Why the failed block at ``cell`` cannot be taken out now, or None."""
+        if cell[2] < 0:
+            return "a floor block"
+        on = sorted(self._attached_on.get(cell, ()))
+        if on:
+            return f"built upon: {len(on)} block(s) set against it, first at {list(on[0])}"
+        return None
+
+    def _replace(self, cell: Cell) -> None:
+        """Queue the replacement of the failed block at ``cell`` with the robot that takes on extra
+        work: take it out, hand it to the operator at the feed, set a fresh block in. Meanwhile no
+        task stands on the cell or sets a block against it (its "placed" signal starts over)."""
+        if self._repairing is not None:      # one at a time: a second hole could cut the first's way
+            self._waiting_repairs.append(cell)
+            return
+        why = self._kept_because(cell)
+        robot = self._taker()
+        if why is None and robot is None:
+            why = "no robot is left"
+        if why is not None:
+            self.log(None, "failed-block-kept", cell=list(cell), why=why)
+            self._next_repair()
+            return
+        self._repairing = cell
+        placement, dead, fresh = self._placement[cell], self.ledger.placed[cell], self._next_block
+        feed = min(self._fed_by.values(), key=lambda f: (_manhattan(f.cell, cell), f.seq))
+        self._next_block += 1
+        seq, self._repair_seq = self._repair_seq, self._repair_seq + 4
+        make = lambda k, kind, purpose, stance, at, attach, block: Task(   # noqa: E731
+            seq + k, robot.id, kind, purpose, stance, at, attach, block, cell[2], None, 0)
+        chain = [make(0, "pick", "remove", placement.stance, cell, placement.attach, dead),
+                 make(1, "place", "return", feed.stance, feed.cell, None, dead),
+                 make(2, "pick", "feed", feed.stance, feed.cell, None, fresh),
+                 make(3, "place", "build", placement.stance, cell, placement.attach, fresh)]
+        self._fresh[dead], self._fed_by[fresh] = fresh, chain[2]
+        self._signals.pop(("placed", cell), None)
+        self.log(robot.id, "replacement-queued", cell=list(cell), block=dead, fresh=fresh)
+        self._assign(robot, chain)
+
+    def _until_removable(self, r: Robot, t: Task):
+        """Wait until no other foot stands on the failed block and no block is being set next to it
+        (at most ``retry_wait_s`` x ``max_retries``). True to go on; False, with the rest of the
+        replacement dropped and the block kept, if it was built upon meanwhile or stays stood on."""
+        deadline = self.env.now + self.config.retry_wait_s * max(1, self.config.max_retries)
+        while (why := self._kept_because(t.cell)) is None:
+            feet = [f for f in (Face(t.cell, d) for d in DIRECTIONS) if self.docked.get(f, r.id) != r.id]
+            near = [c for c in self.filling if _manhattan(c, t.cell) == 1]
+            if not feet and not near:
+                return True
+            if self.env.now >= deadline:
+                why = f"robot {self.docked[feet[0]]} stays on it" if feet else "a block is being set next to it"
+                break
+            r.waiting_for = f"the failed block at {list(t.cell)} to be free to take out"
+            yield from self._waiting(r, self._change | self.env.timeout(deadline - self.env.now),
+                                     blocked_by=feet[0] if feet else None, give_way=False)
+        r.tasks = [o for o in r.tasks if not (t.seq < o.seq < t.seq + 4)]
+        self._fed_by.pop(self._fresh.pop(t.block), None)
+        self.fire(("placed", t.cell))
+        self.log(r.id, "failed-block-kept", cell=list(t.cell), why=why)
+        self._next_repair()
+        return False
+
+    def _next_repair(self) -> None:
+        """The replacement under way ended: start the next one found meanwhile, if any."""
+        self._repairing = None
+        if self._waiting_repairs:
+            self._replace(self._waiting_repairs.popleft())
+
+    def _take_out(self, r: Robot, t: Task, data: dict) -> None:
+        """The failed block leaves its cell in ``r``'s gripper; the structure and network lose it."""
+        self.ledger.remove(r.id, t.block, t.cell)
+        self.work.remove(t.cell)
+        self.network.remove_block(t.cell)
+        self._hops_cache = None
+        del self.placed_at[t.cell]
+        self._holes.add(t.cell)
+        r.carrying, r.carry_foot = t.block, r.free_foot
+        self._changed()
+        self.log(r.id, "removed", attach=str(t.attach), **data)
+
+    def _return(self, r: Robot, t: Task):
+        """At the feed the operator takes the failed block from the gripper (a disengage), and sets
+        the fresh one down first."""
+        start = self.env.now
+        yield self.env.timeout(self.config.disengage_s)
+        self.ledger.collect(r.id, t.block)
+        self.log(r.id, "returned", start=start, block=t.block, cell=list(t.cell), stance=str(r.face),
+                 foot=int(r.carry_foot))
+        r.carrying = r.carry_foot = None
+        self._feed_first(self._fresh[t.block], t.cell)
+
+    def _until_lies(self, r: Robot, t: Task):
+        """Wait at the stance until the task's block lies in its cell; returns the task. A robot
+        fetching a replacement takes any block lying at the feed that no one is taking right now
+        (blocks are alike until picked): the robot that was to fetch it gets the fresh one."""
+        key = ("lies", t.block, t.cell)
+        while not self.signal(key).triggered:
+            lying = self.ledger.loose.get(t.cell)
+            if t.seq < 0 and lying is not None and t.cell not in self._picking:
+                self._swap(lying, t.block)
+                self.log(r.id, "took-instead", block=lying, of=t.block, cell=list(t.cell))
+                return r.task
+            r.waiting_for = f"block {t.block} to be set down at {list(t.cell)}"
+            yield from self._waiting(r, self.signal(key) | self._change, give_way=False)
+        return t
+
+    def _swap(self, a: int, b: int) -> None:
+        """Blocks ``a`` and ``b``, neither picked yet, trade places in every robot's tasks."""
+        other = {a: b, b: a}
+
+        def relabel(t: Task | None) -> Task | None:
+            return t if t is None or t.block not in other else dataclasses.replace(t, block=other[t.block])
+        for o in self.robots:
+            o.task, o.tasks = relabel(o.task), [relabel(t) for t in o.tasks]
+            if o.wake is not None and not o.wake.triggered:
+                o.wake.succeed()
+        fa, fb = self._fed_by.pop(a), self._fed_by.pop(b)
+        self._fed_by[b], self._fed_by[a] = relabel(fa), relabel(fb)
 
 
 def _rounds(plan: ConstructionPlan, tasks: list[Task]) -> tuple[dict[int, int], dict[int, int]]:
@@ -720,6 +1009,10 @@ def _earlier_on_same_cells(tasks: list[Task]) -> dict[int, tuple[int, ...]]:
         for cell in cells:
             last[cell][t.robot] = t.seq
     return out
+
+
+def _manhattan(a: Cell, b: Cell) -> int:
+    return sum(abs(u - v) for u, v in zip(a, b))
 
 
 def _jsonable(value):

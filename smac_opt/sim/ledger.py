@@ -2,10 +2,11 @@
 
 A block has an identity from the moment the operator sets it down at a feed.
 It is then in exactly one place: *loose* on a cell (at a feed or a hand-off
-cell), in one robot's *gripper*, *placed* for good, or back with the
+cell), in one robot's *gripper*, *placed* for good, back with the
 *operator* (taken from a stopped robot's gripper, or off a feed, to be fed
-again). Every pick, hand-off
-and placement moves it, and each move is checked: a pick takes the block
+again), or *collected* by the operator for good (a failed block a robot
+took out of the structure and brought back to a feed). Every pick, hand-off,
+placement and removal moves it, and each move is checked: a pick takes the block
 from the cell where it lies, with an empty gripper; a placement or hand-off
 is made by the robot that holds it, into a cell that holds nothing; a cell
 holds at most one block. A move that breaks a rule raises `LedgerError`,
@@ -28,8 +29,8 @@ class LedgerError(SmacError):
 
 @dataclass(frozen=True)
 class Whereabouts:
-    """Where a block is: ``state`` "loose" (on ``cell``), "gripper" (of ``robot``), "placed" (``cell``)
-    or "operator" (to be fed again)."""
+    """Where a block is: ``state`` "loose" (on ``cell``), "gripper" (of ``robot``), "placed" (``cell``),
+    "operator" (to be fed again) or "collected" (out of the run)."""
 
     state: str
     cell: Cell | None = None
@@ -40,6 +41,8 @@ class Whereabouts:
             return f"in robot {self.robot}'s gripper"
         if self.state == "operator":
             return "is with the operator, to be fed again"
+        if self.state == "collected":
+            return "was collected by the operator"
         return f"{'lies loose' if self.state == 'loose' else 'is placed'} at {list(self.cell)}"
 
 
@@ -95,6 +98,23 @@ class BlockLedger:
             raise LedgerError(f"the operator takes block {block} back from {list(cell)}, but it {self.where.get(block)}")
         del self.loose[cell]
         self.where[block] = Whereabouts("operator")
+
+    def remove(self, robot: int, block: int, cell: Cell) -> None:
+        """``robot`` takes the placed ``block`` out of ``cell`` with its empty gripper (a failed block)."""
+        if robot in self.held:
+            raise LedgerError(f"robot {robot} removes block {block} while holding block {self.held[robot]}")
+        if self.placed.get(cell) != block:
+            raise LedgerError(f"robot {robot} removes block {block} from {list(cell)}, but it {self.where.get(block)}")
+        del self.placed[cell]
+        self.where[block] = Whereabouts("gripper", robot=robot)
+        self.held[robot] = block
+
+    def collect(self, robot: int, block: int) -> None:
+        """The operator takes ``block`` from the gripper of ``robot`` at a feed, out of the run."""
+        if self.held.get(robot) != block:
+            raise LedgerError(f"the operator collects block {block} from robot {robot}, but it {self.where.get(block)}")
+        del self.held[robot]
+        self.where[block] = Whereabouts("collected")
 
     def release(self, robot: int, block: int, cell: Cell, *, placed: bool) -> None:
         """``robot`` sets its ``block`` into ``cell``: for good (``placed``) or loose (a hand-off)."""

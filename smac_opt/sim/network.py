@@ -113,6 +113,19 @@ class BlockNetwork:
         self.online[cell] = True
         self.led[cell] = Led.WAITING
 
+    def remove_block(self, cell: Cell) -> None:
+        """A block is taken out of the structure. Its neighbours forget it: one that saw it fail
+        turns green again unless it still sees another failed neighbour."""
+        self._require(cell)
+        neighbours = list(self.graph.neighbors(cell))
+        self.graph.remove_node(cell)
+        del self.online[cell], self.led[cell]
+        self._declared = {(a, b) for a, b in self._declared if cell not in (a, b)}
+        self._declared_events.pop(cell, None)
+        for n in neighbours:
+            if self.led[n] is Led.NEIGHBOUR_FAILED and not self.failed_seen_by(n):
+                self.led[n] = Led.INCORPORATED
+
     def fail(self, cell: Cell) -> None:
         """The block stops answering (dead battery, fault, removal)."""
         self._require(cell)
@@ -184,9 +197,9 @@ class BlockNetwork:
 
     def _heartbeat(self, cell: Cell, until_declared: Cell | None = None):
         """Poll each neighbour every period; one silent past the timeout is declared failed."""
-        while self.online[cell] and (cell, until_declared) not in self._declared:
+        while self.online.get(cell) and (cell, until_declared) not in self._declared:
             yield self.env.timeout(self.config.heartbeat_period_s)
-            if not self.online[cell]:
+            if not self.online.get(cell):  # failed, or taken out
                 return
             neighbours = sorted(self.graph.neighbors(cell))
             self.messages += len(neighbours)

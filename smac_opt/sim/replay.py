@@ -51,9 +51,19 @@ never decrease along the log.
     male face is set against; for a hand-off the +z face of the cell below),
     ``stance``, ``foot`` (the one holding the block). Afterwards that foot is
     free and holds nothing.
+``removed``
+    ``start``, ``block``, ``cell``, ``attach``, ``stance``, ``foot``: the robot
+    takes a placed (failed) block out of its cell, the reverse of setting it
+    against ``attach``: no block is set against it and no foot stands on it.
+    Afterwards that foot holds it and the cell is empty.
+``returned``
+    ``start``, ``block``, ``cell`` (a feed), ``stance``, ``foot``: at a feed the
+    operator takes the block the foot holds (at least ``disengage_s``); it has
+    left the run.
 ``robot-stopped``
     The operator lifts the robot off; it never acts again. ``recovered`` (block
-    id or null): the block it held, which the operator takes to feed again; it
+    id or null): the block it held, which the operator takes to feed again;
+    ``collected`` (optional): a removed block it held, which leaves the run. It
     must hold no other block.
 ``done``
     The robot finished. Other names (``update``, ``no-path``, ``moved`` ...) are ignored.
@@ -63,7 +73,8 @@ Checks
 Ledger: each block is at a feed or loose on a cell, in one foot, or placed;
 a cell holds one block; picks take a block from where it lies; placements
 go into empty blueprint cells, against a solid face (floor or placed block,
-never a loose one) that faces the cell; at the end nothing is loose or
+never a loose one) that faces the cell; a removal takes a placed block no
+other is set against and no foot stands on; at the end nothing is loose or
 carried, none is left with the operator, and every blueprint cell is placed. Feet: steps start from the
 anchored face and foot, ``from`` is where the moving foot is, the carry
 fields match what the robot holds, docked faces are exposed and no face is
@@ -72,7 +83,8 @@ Reach: picks, placements and strides have an IK branch within the joint
 limits for some dowel yaw. Timing: a robot's actions do not overlap and
 last at least their minimum (paper mode: ``step_s``, less ``disengage_s``
 from a free foot; ompl mode: ``engage_s`` plus ``disengage_s`` from a docked
-foot; picks and placements ``engage_s + disengage_s``), to 1e-6 s.
+foot; picks, placements and removals ``engage_s + disengage_s``, a return
+``disengage_s``), to 1e-6 s.
 """
 
 from __future__ import annotations
@@ -92,7 +104,7 @@ from ..lattice import Cell, Direction, Face
 SCHEMA_VERSION = 1
 TIME_TOL_S = 1e-6
 """s: slack on every timing comparison (the executor rounds times to 1 us)."""
-ACTIONS = frozenset({"step", "step-failed", "lifted", "picked", "placed", "handed-off"})
+ACTIONS = frozenset({"step", "step-failed", "lifted", "picked", "placed", "handed-off", "removed", "returned"})
 """Events that occupy a robot from ``start`` to ``t``."""
 
 
@@ -216,6 +228,7 @@ class _Replay:
         self.hidden = 0
         self.where: dict[int, tuple] = {}       # block -> ("loose", cell) | ("held", robot, foot) | ("placed", cell)
         self.placed: dict[Cell, int] = {}
+        self.attached: dict[Cell, Face] = {}            # placed cell -> the face it was set against
         self.loose: dict[Cell, int] = {}
         self.owner: dict[Face, tuple[int, int]] = {}   # docked face -> (robot, foot)
         self.looking: dict[Cell, set[Face]] = {}       # cell -> docked faces looking into it
@@ -260,6 +273,8 @@ class _Replay:
             return f"it left with robot {w[1]}"
         if w[0] == "operator":
             return "the operator has it"
+        if w[0] == "collected":
+            return "the operator collected it"
         return f"it {'lies' if w[0] == 'loose' else 'is placed'} at {_c(w[1])}"
 
     def dock(self, rid: int, foot: int, face: Face) -> None:
@@ -346,7 +361,7 @@ class _Replay:
                 least = self.step_s - (0.0 if docked else self.disengage_s)
             else:
                 least = self.engage_s + (self.disengage_s if docked else 0.0)
-        elif name == "lifted":
+        elif name in ("lifted", "returned"):
             least = self.disengage_s
         else:
             least = self.engage_s + self.disengage_s
@@ -461,9 +476,48 @@ class _Replay:
         self.take(block)
         if name == "placed":
             self.placed.setdefault(cell, block)
+            self.attached.setdefault(cell, attach)
             self.where[block] = ("placed", cell)
         else:
             self.set_loose(block, cell)
+
+    def removed(self, t: float, rid: int, ev: dict) -> None:
+        robot = self.robots[rid]
+        block, cell, foot = int(_field(ev, "block")), _cell(_field(ev, "cell")), int(_field(ev, "foot"))
+        attach, stance = _face(_field(ev, "attach")), _face(_field(ev, "stance"))
+        who = f"robot {rid} takes block {block} out of {_c(cell)}"
+        if self.where.get(block) != ("placed", cell):
+            self.flag(t, f"{who}, but {self.describe(block)}")
+        if robot.held.get(foot) is not None:
+            self.flag(t, f"{who} with foot {foot}, but that foot already holds block {robot.held[foot]}")
+        if self.attached.get(cell) != attach:
+            self.flag(t, f"{who} against {attach}, but it was set against {self.attached.get(cell)}")
+        on = sorted(c for c, a in self.attached.items() if a.cell == cell)
+        if on:
+            self.flag(t, f"{who}, but block {self.placed[on[0]]} at {_c(on[0])} is set against it")
+        for face, (r, f) in sorted(self.owner.items()):
+            if face.cell == cell:
+                self.flag(t, f"{who}, but robot {r}'s foot {f} stands on it ({face})")
+        del self.placed[cell], self.attached[cell]      # reach is checked with the cell empty
+        self.check_stance(t, rid, who, stance, foot, attach)
+        self.where.pop(block, None)
+        self.undock(rid, foot)
+        robot.held[foot] = block
+        self.where[block] = ("held", rid, foot)
+
+    def returned(self, t: float, rid: int, ev: dict) -> None:
+        robot = self.robots[rid]
+        block, cell, foot = int(_field(ev, "block")), _cell(_field(ev, "cell")), int(_field(ev, "foot"))
+        stance = _face(_field(ev, "stance"))
+        who = f"robot {rid} hands block {block} to the operator at {_c(cell)}"
+        if self.where.get(block) != ("held", rid, foot):
+            self.flag(t, f"{who} with foot {foot}, but {self.describe(block)}")
+        if cell[:2] not in self.feeds:
+            self.flag(t, f"{who}, but {list(cell[:2])} is not a feed")
+        if stance != robot.anchor:
+            self.flag(t, f"{who} from stance {stance}, but it is anchored on {robot.anchor}")
+        self.take(block)
+        self.where[block] = ("collected",)
 
     def check_stance(self, t: float, rid: int, who: str, stance: Face, foot: int, target: Face) -> None:
         """Rules 2 and 4 for a pick or a placement: anchored stance, the free foot, reach to ``target``."""
@@ -479,12 +533,13 @@ class _Replay:
 
     def robot_stopped(self, t: float, rid: int, ev: dict) -> None:
         robot = self.robots[rid]
-        recovered = ev.get("recovered")
+        recovered, collected = ev.get("recovered"), ev.get("collected")
         for foot, block in robot.held.items():
             if block is not None:
-                if block != recovered:
+                if block not in (recovered, collected):
                     self.flag(t, f"robot {rid} is lifted off holding block {block} in foot {foot}")
-                self.where[block] = ("operator",) if block == recovered else ("lifted", rid)
+                self.where[block] = (("operator",) if block == recovered else ("collected",) if block == collected
+                                     else ("lifted", rid))
                 robot.held[foot] = None
         if recovered is not None and self.where.get(recovered) != ("operator",):
             self.flag(t, f"the operator recovers block {recovered} from robot {rid}, but {self.describe(recovered)}")
@@ -540,6 +595,8 @@ _HANDLERS = {
     "picked": _Replay.picked,
     "placed": _Replay.set_down,
     "handed-off": _Replay.set_down,
+    "removed": _Replay.removed,
+    "returned": _Replay.returned,
     "robot-stopped": _Replay.robot_stopped,
     "done": _Replay.done,
 }

@@ -121,7 +121,10 @@ def test_faults_are_recovered_and_invariants_hold():
     found = next(e for e in r.events if e["event"] == "block-failure-detected")
     # a neighbour polls every 10 s and waits 2 s for the answer
     assert 2.0 <= found["t"] - offline["t"] <= 12.0 and found["by"]
-    assert any(e["event"] == "replacement-queued" for e in r.events)
+    # a floor block cannot be replaced: it is reported, and messages route around it
+    kept = [e for e in r.events if e["event"] == "failed-block-kept"]
+    assert [(k["cell"], k["why"]) for k in kept] == [([0, -1, -1], "a floor block")]
+    assert not any(e["event"] in ("replacement-queued", "removed") for e in r.events)
 
 
 def test_a_deadlock_is_reported_with_what_each_robot_waits_for():

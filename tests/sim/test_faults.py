@@ -2,7 +2,8 @@
 
 Pyramid-316 with 4 robots under all the faults at once, and each fault on its own on a smaller
 plan. The oracle is the replay of each run's event log (tests/conftest.py replays every run),
-plus counts read from the log: offline blocks detected, the stopped robot's block fed again.
+plus counts read from the log: offline blocks detected and each one replaced or kept with a
+reason, the stopped robot's block fed again.
 """
 
 from __future__ import annotations
@@ -44,8 +45,18 @@ def count(result, name: str) -> int:
 
 
 def every_block_once(result, structure) -> bool:
+    """Every cell placed once, and once more for each time its (failed) block was taken out."""
     placed = Counter(tuple(e["cell"]) for e in result.events if e["event"] == "placed")
-    return set(placed) == set(structure.cells) and set(placed.values()) == {1}
+    removed = Counter(tuple(e["cell"]) for e in result.events if e["event"] == "removed")
+    return set(placed) == set(structure.cells) and all(placed[c] == 1 + removed[c] for c in placed)
+
+
+def replaced_or_kept(result) -> bool:
+    """Each failed block found is replaced (taken out, handed to the operator, a fresh one set in)
+    or kept with a reason (built upon, a floor block, or it stayed stood on)."""
+    found = count(result, "block-failure-detected")
+    replaced = count(result, "removed")
+    return replaced == count(result, "returned") and replaced + count(result, "failed-block-kept") == found
 
 
 @pytest.mark.parametrize("scenario", ["offline", "stop", "step", "loss"])
@@ -59,6 +70,7 @@ def test_each_fault_alone_is_survived(scenario):
     # each fault is seen doing what it does, and costs time (never saves it) where it acts
     if scenario == "offline":
         assert count(r, "block-offline") == count(r, "block-failure-detected") == len(faults.block_offline)
+        assert replaced_or_kept(r) and count(r, "removed") >= 1
     elif scenario == "stop":
         (stop,) = [e for e in r.events if e["event"] == "robot-stopped"]
         assert stop["recovered"] is not None and r.makespan_s > free.makespan_s
@@ -76,6 +88,7 @@ def test_the_pyramid_with_four_robots_survives_every_fault_at_once():
     assert r.success, r.failure
     assert every_block_once(r, s)
     assert count(r, "block-failure-detected") == count(r, "block-offline") >= 12
+    assert replaced_or_kept(r) and count(r, "removed") >= 3
     assert [e["recovered"] is not None for e in r.events if e["event"] == "robot-stopped"] == [True]
     assert free.makespan_s < r.makespan_s < 1.5 * free.makespan_s
 

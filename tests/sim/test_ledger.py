@@ -78,3 +78,21 @@ def test_the_operator_takes_blocks_back_and_feeds_them_again():
         ledger.recover(1, 0)
     with pytest.raises(LedgerError, match="takes block 0 back"):
         ledger.unfeed(0, FEED)
+
+
+def test_a_failed_block_is_taken_out_and_collected_for_good():
+    ledger = BlockLedger()
+    ledger.fed(0, FEED)
+    ledger.pick(1, 0, FEED)
+    ledger.release(1, 0, (0, 0, 0), placed=True)
+    with pytest.raises(LedgerError, match="removes block 0 from \\[1, 0, 0\\], but it is placed at \\[0, 0, 0\\]"):
+        ledger.remove(1, 0, (1, 0, 0))
+    ledger.remove(1, 0, (0, 0, 0))
+    assert ledger.occupant((0, 0, 0)) is None and ledger.held == {1: 0}
+    with pytest.raises(LedgerError, match="collects block 0 from robot 2"):
+        ledger.collect(2, 0)
+    ledger.collect(1, 0)
+    assert str(ledger.where[0]) == "was collected by the operator"
+    with pytest.raises(LedgerError, match="fed again, but it was collected"):
+        ledger.fed(0, FEED)
+    assert ledger.problems([(0, 0, 0)]) == ["1 blueprint cells never placed: [0, 0, 0]"]

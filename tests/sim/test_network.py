@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+import simpy
 
 from smac_opt import structures
 from smac_opt.errors import InvalidInputError
@@ -63,3 +64,16 @@ def test_new_blocks_wait_yellow_and_config_is_checked():
         net.add_block((2, 0, 0))
     with pytest.raises(InvalidInputError, match="shorter than its period"):
         NetworkConfig(heartbeat_period_s=1.0, heartbeat_timeout_s=2.0)
+
+
+def test_a_removed_block_leaves_the_network_and_its_neighbours_turn_green_again():
+    env = simpy.Environment()
+    net = BlockNetwork.from_cells([(0, 0, 0), (1, 0, 0), (2, 0, 0)], env)
+    net.fail((1, 0, 0))
+    net.start_heartbeats([(0, 0, 0), (2, 0, 0)], until_declared=(1, 0, 0))
+    env.run(until=30)
+    assert net.led[(0, 0, 0)] is Led.NEIGHBOUR_FAILED and net.failed_seen_by((0, 0, 0)) == ((1, 0, 0),)
+    net.remove_block((1, 0, 0))
+    assert (1, 0, 0) not in net.graph and net.led[(0, 0, 0)] is net.led[(2, 0, 0)] is Led.INCORPORATED
+    net.add_block((1, 0, 0))                  # the fresh block: yellow until announced, and wired in
+    assert net.led[(1, 0, 0)] is Led.WAITING and net.hops((0, 0, 0), (2, 0, 0)) == 2

@@ -223,3 +223,46 @@ def test_thirty_thousand_events_replay_in_seconds():
     assert r.violations == (f"t={t:.1f} s: at the end, 1 blueprint cell(s) never placed: [0, 0, 0]",)
     assert r.steps == 30_000 and r.makespan_s == t
     assert wall < 5.0, f"{wall:.1f} s"
+
+
+def removed(start, t, block, cell=(0, 0, 0), attach="0,0,-1,+z", robot=0, stance=START, foot=2) -> dict:
+    return placed(start, t, block, cell, attach, robot, stance, foot, event="removed")
+
+
+def returned(start, t, block, robot=0, stance=START, foot=2) -> dict:
+    return {"t": t, "robot": robot, "event": "returned", "start": start, "block": block, "cell": [-1, -1, 0],
+            "stance": stance, "foot": foot}
+
+
+def replacement_log() -> list[dict]:
+    """One block placed, taken out again (it failed), handed to the operator, and a fresh one set in."""
+    return one_block_log()[:-1] + [removed(66.0, 96.0, 0), returned(96.0, 106.0, 0), fed(106.0, 1),
+                                   picked(106.0, 136.0, 1), placed(136.0, 166.0, 1)]
+
+
+def test_a_failed_block_taken_out_returned_and_replaced_replays_ok():
+    r = replay(replacement_log())
+    assert r.ok, r.violations
+    assert (r.placed, r.required) == (1, 1)       # block 0 left the run; block 1 stands in its cell
+
+
+def test_a_removal_of_a_block_something_is_set_against_is_named():
+    log = [header(blueprint=((0, 0, 0), (0, 0, 1)))] + one_block_log()[1:-1] + [
+        fed(66.0, 1), picked(66.0, 96.0, 1), placed(96.0, 126.0, 1, cell=(0, 0, 1), attach="0,0,0,+z"),
+        removed(126.0, 156.0, 0)]
+    (first, *_) = violations(log)
+    assert "takes block 0 out of [0, 0, 0], but block 1 at [0, 0, 1] is set against it" in first
+
+
+def test_removing_a_block_that_is_not_there_or_returning_one_not_held_is_named():
+    log = replacement_log()
+    log[4] = removed(66.0, 96.0, 0, cell=(1, 1, 0), attach="1,1,-1,+z")
+    assert any("takes block 0 out of [1, 1, 0], but it is placed at [0, 0, 0]" in v for v in violations(log))
+    log = one_block_log()[:-1] + [returned(66.0, 76.0, 0)]
+    assert "hands block 0 to the operator at [-1, -1, 0] with foot 2, but it is placed at [0, 0, 0]" in violations(log)[0]
+
+
+def test_a_return_shorter_than_a_disengage_is_named():
+    log = replacement_log()
+    log[5] = returned(96.0, 100.0, 0)
+    assert "returned lasts 4.0 s, less than the minimum 10.0 s" in violations(log)[0]

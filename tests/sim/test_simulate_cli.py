@@ -48,7 +48,8 @@ def test_replay_re_checks_a_run_from_its_log_and_names_the_first_violation(tmp_p
     tampered = tmp_path / "tampered.jsonl"  # the log forgets a pick: the block is then placed from a feed
     tampered.write_text("\n".join(lines[:first_pick] + lines[first_pick + 1:]) + "\n")
     bad = runner.invoke(app, ["replay", str(tampered)])
-    assert bad.exit_code == 1 and f"block {block}" in bad.stdout and "NOT clean" in bad.stdout
+    said = " ".join(bad.stdout.split())        # rich wraps lines at the terminal width (a long tmp path)
+    assert bad.exit_code == 1 and f"block {block}" in said and "NOT clean" in said
 
 
 def test_a_plan_the_robot_cannot_do_exits_1_before_simulating():
