@@ -390,9 +390,10 @@ class Simulation:
         return self._stance_free(ctx.robot) and all(self.signal(k).triggered for k in self._requirements(t))
 
     def _stance_free(self, r: Robot) -> bool:
-        """No other robot stands on the task's stance; a replacement's stance need not be free
-        (the robot may grip from another, or ask the one there to step aside: `_move`)."""
-        return self.docked.get(r.task.stance, r.id) == r.id or r.task.seq < 0
+        """No other robot stands on the task's stance; a replacement's pick or placement stance
+        need not be free (the robot may grip from another, or ask the one there to step aside:
+        `_move`). Moves, the simulator's make-way included, wait as before."""
+        return self.docked.get(r.task.stance, r.id) == r.id or (r.task.seq < 0 and r.task.kind != "move")
 
     def _wait(self, ctx):
         r, t = ctx.robot, ctx.robot.task
