@@ -601,7 +601,7 @@ class Simulation:
             return
         top = self._aside(robot, {face})
         if top is not None:
-            self._assign(robot, [Task(-1, robot.id, "move", "make-way", top, None, None, None, 0, None, 0)])
+            self._step_off_to(robot, top)
 
     def _park(self, robot: Robot) -> None:
         """A robot that has finished walks off the structure to the nearest free floor face
@@ -614,8 +614,12 @@ class Simulation:
             face = Face((x, y, -1), Direction.PZ)
             if face not in self.docked and self._can_dock(robot, face):
                 self.log(robot.id, "park", to=str(face))
-                self._assign(robot, [Task(-1, robot.id, "move", "make-way", face, None, None, None, 0, None, 0)])
+                self._step_off_to(robot, face)
                 return
+
+    def _step_off_to(self, robot: Robot, face: Face) -> None:
+        """Give the finished ``robot`` one more task: a make-way walk to ``face``."""
+        self._assign(robot, [Task(-1, robot.id, "move", "make-way", face, None, None, None, 0, None, 0)])
 
     def _aside(self, robot: Robot, avoid) -> Face | None:
         """The nearest top face of a finished column, not a feed nor in ``avoid``, that ``robot``
