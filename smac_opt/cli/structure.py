@@ -60,16 +60,41 @@ def list_structures(json_out: Annotated[bool, typer.Option("--json", help="Print
     console.print(table)
 
 
+ScaffoldOpt = Annotated[bool, typer.Option(
+    "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
+ScaffoldMethodOpt = Annotated[str, typer.Option(
+    "--scaffold-method", help="milp (fewest blocks, HiGHS) or greedy.")]
+PropsOpt = Annotated[bool, typer.Option(
+    "--props", help="Keep for good the scaffold blocks a floating part hangs on, instead of refusing it.")]
+
+
+def scaffold_for(s: Structure, name: str, method: str, props: bool, time_limit: float = 10.0):
+    """`plan_scaffold` with the CLI's defaults (imported late: cvxpy is slow to import)."""
+    from ..planning.scaffold import plan_scaffold
+
+    return plan_scaffold(s, method=method, props=props, time_limit=time_limit, name=name)
+
+
 @app.command("check")
 def check(
     structure: StructureArg,
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
+    scaffold: ScaffoldOpt = False,
+    scaffold_method: ScaffoldMethodOpt = "milp",
+    props: PropsOpt = False,
+    time_limit: Annotated[float, typer.Option("--time-limit", help="Scaffold MILP time limit (s).")] = 10.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
-    """Check that a structure can be built bottom-up. Exit 0 achievable, 1 not, 2 bad input."""
+    """Check that a structure can be built bottom-up. Exit 0 achievable, 1 not, 2 bad input.
+
+    With --scaffold: exit 0 when a scaffold makes it buildable (and can be taken out again)."""
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
-    info = structure_summary(structure_name(structure), s)
+    name = structure_name(structure)
+    info = structure_summary(name, s)
+    if scaffold:
+        sc = scaffold_for(s, name, scaffold_method, props, time_limit)
+        info["scaffold"] = sc.to_dict()
     if json_out:
         emit_json(info)
     else:
@@ -81,7 +106,16 @@ def check(
             shown = ", ".join(str(c) for c in bad[:10])
             console.print(f"{len(bad)} unsupported cell(s) (upside-down L overhangs): {shown}"
                           + (" ..." if len(bad) > 10 else ""))
-    if not info["achievable"]:
+        if scaffold:
+            d = info["scaffold"]
+            gap = "" if d["gap"] is None else f", gap {d['gap']:.1%}"
+            console.print(f"scaffold ({d['method']}, {d['status']}{gap}, {d['solve_s']:.2f} s): {d['temporary']} "
+                          f"temporary block(s), {len(d['props'])} prop(s) kept; no scaffold has fewer than "
+                          f"{d['lower_bound']} block(s)")
+            if d["props"]:
+                console.print(f"props (stay for good, a floating part hangs on them): "
+                              f"{', '.join(str(c) for c in d['props'][:10])}")
+    if not info["achievable"] and not scaffold:
         raise typer.Exit(1)
 
 

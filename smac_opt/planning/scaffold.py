@@ -1,0 +1,353 @@
+"""Smart scaffolding: temporary blocks that make a refused structure buildable bottom-up.
+
+The paper's builder refuses "upside-down L" cells (§IV-A) and names smart
+scaffolding as future work (§I, §VI). A scaffold is a set of extra blocks
+such that the structure plus the scaffold passes the bottom-up rule
+(`achievability`), together with an order in which the scaffold comes out
+again once everything is built.
+
+Support model (where the paper is silent): blocks that share a face hold
+each other (a block set against a female face latches it; a block set
+between two neighbours latches both), and scaffold blocks are *smart*: they
+release their latches on command, so a scaffold block may come out even
+with blocks set on it, as long as everything left still holds to the floor
+through shared faces. A removal pulls the block along a free direction (up,
+or sideways into an empty cell).
+
+Choosing the scaffold:
+
+* ``greedy``: bottom-up, join the lowest unsupported cell to the supported
+  blocks by the cheapest *monotone* path (up or sideways, never down: the
+  bottom-up rule's support paths) through empty cells, 0-1 BFS; repeat.
+* ``milp``: fewest scaffold blocks as a support arborescence on HiGHS via
+  cvxpy. Every occupied cell that is not already supported takes exactly one
+  parent: the cell below it or an in-layer neighbour, itself occupied; layer
+  labels forbid in-layer cycles (Miller-Tucker-Zemlin), so a solution is
+  exactly a structure the bottom-up rule accepts. Candidates are the empty
+  cells of the bounding box within `CANDIDATE_REACH` columns of an
+  unsupported cell and not above the highest one. Time-limited; the gap is
+  reported.
+
+Both results are proven with `supported_mask` on structure + scaffold, and
+the removal order is replayed with a face-connectivity check after every
+removal. The lower bound `monotone_bound` is provable: a support path to an
+unsupported cell crosses at least as many empty cells as its cheapest
+monotone path, so no scaffold is smaller than the largest of those.
+
+A part of the structure that touches no block reaching the floor (a
+*floating* part, e.g. tower's centre pillar, thor's hammer) can never stand
+once the scaffold is gone: it is refused, or with ``props`` the blocks that
+hold it stay for good and are reported as props.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage, sparse
+
+from ..errors import InvalidInputError, UnachievableStructureError
+from ..lattice import Cell, Structure
+from .achievability import supported_mask, unsupported_cells
+from .milp import solve_milp
+
+METHODS = ("milp", "greedy")
+CANDIDATE_REACH = 2
+"""Columns (Chebyshev) around an unsupported cell where the MILP may put scaffold."""
+DEFAULT_MILP_MAX_NODES = 6_000
+"""Above this many MILP cells ``milp`` falls back to ``greedy`` (status says so)."""
+
+_SIDES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
+_PULLS = ((0, 0, 1), *_SIDES)
+_SIX = ndimage.generate_binary_structure(3, 1)
+
+
+class FloatingStructureError(UnachievableStructureError):
+    """Blocks that touch no block reaching the floor: no scaffold can be taken from under them."""
+
+    def __init__(self, cells: Iterable[Cell], name: str = "structure"):
+        self.cells = tuple(cells)
+        shown = ", ".join(str(list(c)) for c in self.cells[:3])
+        Exception.__init__(
+            self, f"{name}: {len(self.cells)} block(s) touch no block that reaches the floor ({shown}"
+                  f"{' ...' if len(self.cells) > 3 else ''}); they fall once a scaffold is taken away "
+                  f"(props, --props on the command line, keep the blocks that hold them)")
+
+
+class ScaffoldError(UnachievableStructureError):
+    """A scaffold that cannot be taken out again (a block with no free side left)."""
+
+    def __init__(self, message: str, cells: Iterable[Cell] = ()):
+        self.cells = tuple(cells)
+        Exception.__init__(self, message)
+
+
+class _TooLarge(Exception):
+    """The MILP would be too large; the greedy method is used instead."""
+
+
+@dataclass(frozen=True)
+class Scaffold:
+    """Temporary blocks for ``structure``.
+
+    ``cells``: the scaffold, bottom-up (z, y, x); ``removal``: the order they come out, each with
+    the direction it is pulled (a unit offset); ``props``: scaffold cells that stay for good
+    (they hold a floating part; only with ``props=True``). ``lower_bound``: blocks no scaffold
+    can do without (`monotone_bound`, or the MILP's dual bound when higher); ``gap``: relative
+    gap of the MILP (0 proven optimal, None for greedy)."""
+
+    cells: tuple[Cell, ...]
+    removal: tuple[tuple[Cell, Cell], ...]
+    props: tuple[Cell, ...]
+    method: str
+    status: str
+    lower_bound: int
+    gap: float | None
+    solve_s: float
+
+    def __len__(self) -> int:
+        return len(self.cells)
+
+    def with_structure(self, structure: Structure) -> Structure:
+        """``structure`` plus every scaffold block: what is built before the removals."""
+        return structure.add(*self.cells) if self.cells else structure
+
+    def final(self, structure: Structure) -> Structure:
+        """What stands at the end: ``structure`` plus the props."""
+        return structure.add(*self.props) if self.props else structure
+
+    def to_dict(self) -> dict:
+        return {"blocks": len(self.cells), "temporary": len(self.cells) - len(self.props),
+                "props": [list(c) for c in self.props], "cells": [list(c) for c in self.cells],
+                "removal": [{"cell": list(c), "pull": list(d)} for c, d in self.removal],
+                "method": self.method, "status": self.status, "lower_bound": self.lower_bound,
+                "gap": self.gap, "solve_s": round(self.solve_s, 4)}
+
+
+# ---- geometry -----------------------------------------------------------------------------------
+def floating_cells(structure: Structure) -> tuple[Cell, ...]:
+    """Cells of the parts that share no face chain with a layer-0 block, sorted (z, y, x)."""
+    return _sorted(_cells_of(structure, ~_grounded(structure.grid, structure.origin)))
+
+
+def _grounded(grid: np.ndarray, origin: Cell) -> np.ndarray:
+    """True where a block holds to the floor through shared faces."""
+    labels, _ = ndimage.label(grid, structure=_SIX)
+    if origin[2] != 0:
+        return np.zeros_like(grid)
+    keep = np.zeros(labels.max() + 1, dtype=bool)
+    keep[np.unique(labels[:, :, 0])] = True
+    keep[0] = False
+    return keep[labels]
+
+
+def _cells_of(structure: Structure, mask: np.ndarray) -> list[Cell]:
+    o = np.asarray(structure.origin)
+    return [tuple(int(v) for v in c) for c in np.argwhere(structure.grid & mask) + o]
+
+
+def _sorted(cells: Iterable[Cell]) -> tuple[Cell, ...]:
+    return tuple(sorted(cells, key=lambda c: (c[2], c[1], c[0])))
+
+
+def _box(structure: Structure) -> tuple[Cell, Cell]:
+    lo, hi = structure.bounding_box
+    return (lo[0], lo[1], 0), hi
+
+
+def _inside(c: Cell, box: tuple[Cell, Cell]) -> bool:
+    lo, hi = box
+    return all(lo[i] <= c[i] <= hi[i] for i in range(3))
+
+
+def monotone_paths(structure: Structure) -> tuple[dict[Cell, int], dict[Cell, Cell | None]]:
+    """0-1 BFS over the bounding box: for each cell, the fewest empty cells on a path from a
+    supported block (or the floor) that only goes up or sideways; and each cell's predecessor."""
+    box = _box(structure)
+    occupied = set(structure.cells)
+    ok = supported_mask(structure)
+    sources = _cells_of(structure, ok)
+    dist: dict[Cell, int] = {c: 0 for c in sources}
+    prev: dict[Cell, Cell | None] = {c: None for c in sources}
+    queue: deque[Cell] = deque(sources)
+    lo, hi = box
+    for x in range(lo[0], hi[0] + 1):                       # the floor supports layer 0
+        for y in range(lo[1], hi[1] + 1):
+            c = (x, y, 0)
+            if c not in dist:
+                dist[c], prev[c] = (0 if c in occupied else 1), None
+                (queue.appendleft if c in occupied else queue.append)(c)
+    while queue:
+        c = queue.popleft()
+        for d in _PULLS:
+            n = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
+            if not _inside(n, box):
+                continue
+            w = 0 if n in occupied else 1
+            if dist[c] + w < dist.get(n, 1 << 30):
+                dist[n], prev[n] = dist[c] + w, c
+                (queue.appendleft if w == 0 else queue.append)(n)
+    return dist, prev
+
+
+def monotone_bound(structure: Structure) -> int:
+    """A lower bound on any scaffold: the largest, over unsupported cells, of the fewest empty
+    cells a monotone (up or sideways) path from the supported blocks must cross to reach it."""
+    bad = unsupported_cells(structure)
+    if not bad:
+        return 0
+    dist, _ = monotone_paths(structure)
+    return max(dist[c] for c in bad)
+
+
+# ---- choosing the scaffold ----------------------------------------------------------------------
+def greedy_scaffold(structure: Structure) -> set[Cell]:
+    """The lowest unsupported cell joined by its cheapest monotone path, until none is left."""
+    added: set[Cell] = set()
+    current = structure
+    while bad := unsupported_cells(current):
+        dist, prev = monotone_paths(current)
+        target = min(bad, key=lambda c: (dist[c], c[2], c[1], c[0]))
+        path, c = [], target
+        while c is not None:
+            if c not in current:
+                path.append(c)
+            c = prev[c]
+        added.update(path)
+        current = current.add(*path)
+    return added
+
+
+def milp_scaffold(structure: Structure, *, time_limit: float = 10.0, mip_rel_gap: float = 0.0,
+                  max_nodes: int = DEFAULT_MILP_MAX_NODES):
+    """Fewest scaffold blocks (module docstring); returns (cells, MilpResult). Raises `_TooLarge`
+    when the MILP would have more than ``max_nodes`` cells."""
+    import cvxpy as cp
+
+    bad = unsupported_cells(structure)
+    box = _box(structure)
+    top = max(c[2] for c in bad)
+    fixed = set(_cells_of(structure, supported_mask(structure)))       # supported already: sources
+    occupied = set(structure.cells)
+    cols = {(c[0] + dx, c[1] + dy) for c in bad for dx in range(-CANDIDATE_REACH, CANDIDATE_REACH + 1)
+            for dy in range(-CANDIDATE_REACH, CANDIDATE_REACH + 1)}
+    cand = [(x, y, z) for x, y in cols for z in range(top + 1)
+            if (x, y, z) not in occupied and _inside((x, y, z), box)]
+    nodes = list(bad) + cand
+    if len(nodes) > max_nodes:
+        raise _TooLarge(len(nodes))
+    index = {c: i for i, c in enumerate(nodes)}
+    n, nb = len(nodes), len(bad)
+    arcs = [(p, c) for c in nodes for d in ((0, 0, -1), *_SIDES)
+            if (p := (c[0] + d[0], c[1] + d[1], c[2] + d[2])) in index or p in fixed]
+    floor = [index[c] for c in nodes if c[2] == 0]
+    child = np.array([index[c] for _, c in arcs])
+    parent = np.array([index.get(p, -1) for p, _ in arcs])
+    occ = cp.Variable(len(cand), boolean=True)          # node nb + i is candidate i
+    a = cp.Variable(len(arcs), boolean=True)
+    label = cp.Variable(n)
+    k = np.arange(len(arcs))
+    into = sparse.csr_matrix((np.ones(len(arcs)), (child, k)), shape=(n, len(arcs)))
+    pick = sparse.csr_matrix((np.ones(len(cand)), (np.arange(nb, n), np.arange(len(cand)))), shape=(n, len(cand)))
+    parents = into @ a
+    if floor:
+        f = cp.Variable(len(floor), boolean=True)
+        parents = parents + sparse.csr_matrix((np.ones(len(floor)), (floor, np.arange(len(floor)))),
+                                              shape=(n, len(floor))) @ f
+    rhs = np.r_[np.ones(nb), np.zeros(len(cand))]
+    cons = [parents == rhs + pick @ occ, label >= 0, label <= n]
+    from_cand = np.flatnonzero(parent >= nb)              # an arc needs its parent there
+    if from_cand.size:
+        sel = sparse.csr_matrix((np.ones(from_cand.size), (np.arange(from_cand.size), from_cand)),
+                                shape=(from_cand.size, len(arcs)))
+        cons.append(sel @ a <= occ[parent[from_cand] - nb])
+    flat = np.flatnonzero((parent >= 0) & (np.array([p[2] == c[2] for p, c in arcs])))
+    if flat.size:                                          # in-layer arcs: labels rise along them
+        rows = np.arange(flat.size)
+        up = sparse.csr_matrix((np.r_[np.ones(flat.size), -np.ones(flat.size)],
+                                (np.r_[rows, rows], np.r_[child[flat], parent[flat]])), shape=(flat.size, n))
+        sel = sparse.csr_matrix((np.ones(flat.size), (rows, flat)), shape=(flat.size, len(arcs)))
+        cons.append(up @ label >= 1 - (n + 1) * (1 - sel @ a))
+    prob = cp.Problem(cp.Minimize(cp.sum(occ)), cons)
+    res = solve_milp(prob, time_limit=time_limit, mip_rel_gap=mip_rel_gap, name="scaffold MILP")
+    chosen = {c for c, v in zip(cand, np.asarray(occ.value).ravel()) if v > 0.5}
+    return chosen, res
+
+
+def removal_order(structure: Structure, scaffold: Iterable[Cell], *, props: bool = False
+                  ) -> tuple[tuple[tuple[Cell, Cell], ...], tuple[Cell, ...]]:
+    """The order the scaffold comes out (highest first), each with its pull direction, such
+    that after every removal each block left holds to the floor through shared faces.
+
+    Returns (removals, props): the scaffold blocks that must stay because a floating part hangs on
+    them. Raises `FloatingStructureError` if there are any and ``props`` is False, and
+    `ScaffoldError` if a block that could go has no free direction to be pulled along."""
+    left = set(scaffold)
+    standing = set(structure.cells) | left
+    out: list[tuple[Cell, Cell]] = []
+    stuck: set[Cell] = set()
+    while True:
+        for c in sorted(left - stuck, key=lambda c: (-c[2], c[1], c[0])):
+            pull = next((d for d in _PULLS if (c[0] + d[0], c[1] + d[1], c[2] + d[2]) not in standing), None)
+            if pull is None:
+                continue
+            if _all_grounded(standing - {c}):
+                left.discard(c)
+                standing.discard(c)
+                out.append((c, pull))
+                break
+        else:
+            break
+    if not left:
+        return tuple(out), ()
+    covered = [c for c in left if _all_grounded(standing - {c})]
+    if covered or _all_grounded(standing - left):
+        raise ScaffoldError(f"{len(left)} scaffold block(s) cannot be pulled out (every side is covered), "
+                            f"first {list(_sorted(covered or left)[0])}", _sorted(covered or left))
+    if not props:                    # what is left holds a part that touches nothing else
+        raise FloatingStructureError(floating_cells(structure))
+    return tuple(out), _sorted(left)
+
+
+def _all_grounded(cells: set[Cell]) -> bool:
+    if not cells:
+        return True
+    s = Structure.from_cells(cells)
+    return bool(_grounded(s.grid, s.origin)[s.grid].all())
+
+
+def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = False,
+                  time_limit: float = 10.0, milp_max_nodes: int = DEFAULT_MILP_MAX_NODES,
+                  name: str = "structure") -> Scaffold:
+    """Choose a scaffold for ``structure`` (empty when it is achievable) and its removal order.
+
+    ``method``: ``"milp"`` (fewest blocks, time-limited, greedy above ``milp_max_nodes`` cells) or
+    ``"greedy"``. ``props``: keep the blocks a floating part hangs on instead of refusing it."""
+    if method not in METHODS:
+        raise InvalidInputError(f"unknown scaffold method {method!r}; choose one of {', '.join(METHODS)}")
+    floating = floating_cells(structure)
+    if floating and not props:
+        raise FloatingStructureError(floating, name)
+    t0 = time.perf_counter()
+    bound = monotone_bound(structure)
+    gap: float | None = None
+    if bound == 0:
+        cells, status = set(), "achievable"
+    elif method == "greedy":
+        cells, status = greedy_scaffold(structure), "greedy"
+    else:
+        try:
+            cells, res = milp_scaffold(structure, time_limit=time_limit, max_nodes=milp_max_nodes)
+            status, gap = res.status, res.gap
+            bound = max(bound, int(np.ceil(res.bound - 1e-6)))
+        except _TooLarge:
+            cells, status = greedy_scaffold(structure), "greedy (too large for the MILP)"
+    built = structure.add(*cells) if cells else structure
+    if unsupported_cells(built):                 # second route: the bottom-up checker itself
+        raise ScaffoldError(f"{name}: the {method} scaffold leaves cells unsupported", unsupported_cells(built))
+    removal, kept = removal_order(structure, cells, props=props)
+    return Scaffold(_sorted(cells), removal, kept, method, status, bound, gap, time.perf_counter() - t0)
