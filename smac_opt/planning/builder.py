@@ -27,7 +27,7 @@ from collections.abc import Collection, Iterable, Mapping, Sequence
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, NoPathError
-from ..kinematics.docking import Foot
+from ..kinematics.docking import Foot, direction_of
 from ..lattice import Cell, Face
 from ..navigation.navigator import Navigation
 from ..navigation.worksite import Worksite, top_face
@@ -123,14 +123,20 @@ class TaskBuilder:
         return True
 
     def _reach(self, robot: int, candidates: Iterable[Face], grip: Face | None, holding: bool,
-               reasons: Counter, tries: int = WALK_TRIES, make_way: bool = True
+               reasons: Counter, tries: int = WALK_TRIES, make_way: bool = True, taking_out: Cell | None = None
                ) -> tuple[Face, Navigation | None] | None:
         """The first candidate stance that grips ``grip`` (if any) and that ``robot`` can walk to;
-        if robots are in the way of every walk, the first such stance after they step aside."""
+        if robots are in the way of every walk, the first such stance after they step aside.
+        ``taking_out``: the placed block at that cell comes out (`Worksite.removal`)."""
         current = self.state.stance[robot]
         blocked: list[Face] = []
         for stance in candidates:
-            if grip is not None:
+            if taking_out is not None:
+                why = self.work.removal(stance, taking_out, grip)
+                if why is not None:
+                    reasons[f"grip: {why}"] += 1
+                    continue
+            elif grip is not None:
                 why = self.work.grip(stance, grip, holding=holding)
                 if why is not None:
                     reasons[f"grip: {why}"] += 1
@@ -261,6 +267,40 @@ class TaskBuilder:
         if purpose == "build":
             self.remaining.discard(cell)
 
+    # ---- scaffold ------------------------------------------------------------
+    def take_out(self, cell: Cell, pull: Cell) -> None:
+        """Take the scaffold block at ``cell`` out, pulled along ``pull`` (a unit offset: up, or
+        sideways into an empty cell), with the robot nearest it, and hand it to the operator at
+        the nearest feed. The reverse of setting it against the face behind it, so the grip is
+        checked with the block held and its cell empty (`Worksite.removal`)."""
+        self.layer = cell[2]
+        block = next(t.block for t in reversed(self.tasks) if t.kind == "place" and t.cell == cell)
+        col = (cell[0], cell[1])
+        behind = (cell[0] - pull[0], cell[1] - pull[1], cell[2] - pull[2])
+        attach = Face(behind, direction_of(pull))
+        robot = min(self.state.stance, key=lambda r: (_distance(self.state.stance[r].cell, cell), r))
+        if self.state.height(col) == cell[2] + 1:
+            self._clear_column(col)
+        reasons: Counter = Counter()
+        stances = [f for f in self._ranked(robot, cell) if f.cell != cell]
+        found = self._reach(robot, stances, attach, True, reasons, taking_out=cell)
+        if found is None:
+            raise InfeasiblePlanError(f"scaffold block at {list(cell)}: robot {robot} has no stance to take it out "
+                                      f"along {list(pull)} from ({_reasons(reasons)})", [cell])
+        self._emit(robot, "pick", "remove", found[0], found[1], cell=cell, attach=attach, block=block)
+        self.state.remove(cell)
+        self.work.remove(cell)
+        self.holding[robot] = block
+        feed = min(self.site.feeds, key=lambda f: (abs(f[0] - cell[0]) + abs(f[1] - cell[1]), f))
+        at = (feed[0], feed[1], self.state.height(feed))
+        drop = top_face((at[0], at[1], at[2] - 1))
+        found = self._reach(robot, self._ranked(robot, at), drop, True, reasons)
+        if found is None:
+            raise InfeasiblePlanError(f"scaffold block from {list(cell)}: robot {robot} can carry it to no stance "
+                                      f"at feed {list(feed)} ({_reasons(reasons)})", [cell])
+        self._emit(robot, "place", "return", found[0], found[1], cell=at, block=block)
+        del self.holding[robot]
+
     # ---- ferrying ------------------------------------------------------------
     def handoff_cells(self, u: int, s: int, ferry: FerryNetwork) -> Iterable[Cell]:
         """Free hand-off cells from territory u toward s, best first: never a cell still to build,
@@ -313,6 +353,10 @@ class TaskBuilder:
             if self._hand_over(carrier, staffed[s], route[pos[s] - 1], s, block, ferry):
                 carrier = staffed[s]
         self.place(carrier, target, "build", block)
+
+
+def _distance(a: Cell, b: Cell) -> int:
+    return sum(abs(u - v) for u, v in zip(a, b))
 
 
 def _spanned(a: Cell, b: Cell) -> Iterable[Column]:

@@ -57,11 +57,15 @@ from .divisions import DEFAULT_MILP_MAX_CELLS, METHODS, Division, DivisionSolve,
 from .ferry import FerryNetwork
 from .placement import is_buildable, placement_order
 from .reach import PlacementReach, placement_reach
+from .scaffold import Scaffold
 from ..site import Site
 from .tasks import Task
 
 log = logging.getLogger(__name__)
 
+SCAFFOLD_MARGIN = 3
+"""Floor columns around a structure built with scaffold: a block pulled out sideways is gripped
+from a stance three columns out, in line with the pull (measured with `Worksite.removal`)."""
 PLAN_FORMAT = "smac_opt.construction_plan"
 PLAN_VERSION = 1
 
@@ -163,6 +167,28 @@ class LayerPlan:
 
 
 @dataclass(frozen=True)
+class ScaffoldPlan:
+    """The scaffold of a plan: ``cells`` built with the structure and taken out again by
+    ``tasks`` (per block: a removal and the hand-over to the operator, after everything is built,
+    one block after the other), except the ``props``, which stay; ``solve`` is
+    `planning.scaffold.Scaffold.to_dict`."""
+
+    cells: tuple[Cell, ...]
+    props: tuple[Cell, ...]
+    tasks: tuple[Task, ...]
+    solve: dict
+
+    def to_dict(self) -> dict:
+        return {"cells": [list(c) for c in self.cells], "props": [list(c) for c in self.props],
+                "tasks": [t.to_dict() for t in self.tasks], "solve": self.solve}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ScaffoldPlan:
+        return cls(tuple(_cell(c) for c in d["cells"]), tuple(_cell(c) for c in d["props"]),
+                   tuple(Task.from_dict(t) for t in d["tasks"]), dict(d["solve"]))
+
+
+@dataclass(frozen=True)
 class ConstructionPlan:
     """A complete plan: what the simulator executes. ``reach_radius`` in cells, ``wall_time`` in s."""
 
@@ -175,6 +201,7 @@ class ConstructionPlan:
     max_division_size: int
     layers: tuple[LayerPlan, ...]
     wall_time: float
+    scaffold: ScaffoldPlan | None = None
 
     @property
     def robots(self) -> int:
@@ -188,6 +215,7 @@ class ConstructionPlan:
         """Every task, in execution order (by ``seq``)."""
         out = [t for layer in self.layers for d in layer.divisions for t in d.tasks]
         out += [t for layer in self.layers for t in layer.idle_tasks]
+        out += list(self.scaffold.tasks) if self.scaffold else []
         out.sort(key=lambda t: t.seq)
         return out
 
@@ -215,6 +243,9 @@ class ConstructionPlan:
             "division_solves": [{"z": layer.z, "method": layer.solve.method, "status": layer.solve.status,
                                  "count": layer.solve.count, "gap": layer.solve.gap,
                                  "wall_time": layer.solve.wall_time} for layer in self.layers],
+            "scaffold": None if self.scaffold is None else {
+                "placed": len(self.scaffold.cells), "removed": count("pick", "remove"),
+                "props": len(self.scaffold.props)},
             "wall_time": self.wall_time,
         }
 
@@ -223,7 +254,8 @@ class ConstructionPlan:
                 "site": self.site.to_dict(), "claim_rule": self.claim_rule,
                 "division_method": self.division_method, "reach_radius": self.reach_radius,
                 "max_division_size": self.max_division_size, "wall_time": self.wall_time,
-                "layers": [layer.to_dict() for layer in self.layers]}
+                "layers": [layer.to_dict() for layer in self.layers],
+                **({} if self.scaffold is None else {"scaffold": self.scaffold.to_dict()})}
 
     @classmethod
     def from_dict(cls, d: dict) -> ConstructionPlan:
@@ -231,7 +263,8 @@ class ConstructionPlan:
             raise InvalidInputError(f"not a {PLAN_FORMAT} version {PLAN_VERSION} document")
         return cls(d["name"], int(d["blocks"]), Site.from_dict(d["site"]), d["claim_rule"], d["division_method"],
                    float(d["reach_radius"]), int(d["max_division_size"]),
-                   tuple(LayerPlan.from_dict(x) for x in d["layers"]), float(d["wall_time"]))
+                   tuple(LayerPlan.from_dict(x) for x in d["layers"]), float(d["wall_time"]),
+                   None if d.get("scaffold") is None else ScaffoldPlan.from_dict(d["scaffold"]))
 
     def to_json(self, indent: int | None = None) -> str:
         return json.dumps(self.to_dict(), indent=indent)
@@ -249,7 +282,8 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
                       claim: str = "auction", divisions: str = "auto", geometry: InchwormGeometry | None = None,
                       reach: PlacementReach | None = None, max_division_size: int | None = None,
                       milp_max_cells: int = DEFAULT_MILP_MAX_CELLS, time_limit: float = 10.0,
-                      mip_rel_gap: float = 0.0, seed: int = 0, name: str = "structure") -> ConstructionPlan:
+                      mip_rel_gap: float = 0.0, seed: int = 0, name: str = "structure",
+                      scaffold: Scaffold | None = None) -> ConstructionPlan:
     """Plan the construction of ``structure`` (see the module docstring).
 
     ``robots`` (default 4, or the site's count) robots start where ``site`` says (default
@@ -259,6 +293,10 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     apply to each division MILP. Raises `UnachievableStructureError` naming the unsupported cells,
     and `InfeasiblePlanError` naming a block the real robot cannot grip or get to (every stance
     is checked with the kinematics and Face* as the plan is made; see `builder`).
+
+    ``scaffold`` (`planning.scaffold.plan_scaffold` of ``structure``): its blocks are built with
+    the structure, layer by layer, and taken out in its removal order once everything is built;
+    ``blocks`` then counts every placement, scaffold included.
     """
     t0 = time.perf_counter()
     if claim not in CLAIM_RULES:
@@ -267,9 +305,13 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
         raise InvalidInputError(f"unknown division method {divisions!r}; expected one of {', '.join(METHODS)}")
     if not (math.isfinite(time_limit) and time_limit > 0):
         raise InvalidInputError(f"time_limit must be a finite number of seconds > 0, got {time_limit!r}")
+    target = structure
+    if scaffold is not None:
+        structure = scaffold.with_structure(structure)
     require_achievable(structure, name)
     if site is None:
-        site = Site.default(structure, 4 if robots is None else robots, seed=seed)
+        site = Site.default(structure, 4 if robots is None else robots, seed=seed,
+                            **({} if scaffold is None else {"margin": SCAFFOLD_MARGIN}))
     elif robots is not None and robots != site.robots:
         raise InvalidInputError(f"robots={robots} but the site has {site.robots} robot starts")
     site.validate(structure)
@@ -286,10 +328,19 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
         log.info("layer %d: %d cells, %d divisions (%s, %s), %d rounds", z, len(cells), len(ld.divisions),
                  ld.solve.method, ld.solve.status, len(layers[-1].rounds))
     builder.finish()
-    if builder.state.built != set(structure.cells):
+    planned_scaffold = None
+    if scaffold is not None:
+        builder.begin_round({}, {})
+        first = len(builder.tasks)
+        for cell, pull in scaffold.removal:
+            builder.take_out(cell, pull)
+        planned_scaffold = ScaffoldPlan(tuple(c for c in scaffold.cells if c not in scaffold.props), scaffold.props,
+                                        tuple(builder.tasks[first:]), scaffold.to_dict())
+        target = scaffold.final(target)
+    if builder.state.built != set(target.cells):
         raise RuntimeError("planner bug: the plan does not build the blueprint exactly")
     return ConstructionPlan(name, len(structure), site, claim, divisions, reach.radius, size, tuple(layers),
-                            time.perf_counter() - t0)
+                            time.perf_counter() - t0, planned_scaffold)
 
 
 @dataclass(frozen=True)

@@ -44,13 +44,13 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage, sparse
 
-from ..errors import InvalidInputError, UnachievableStructureError
+from ..errors import InvalidInputError, SolverError, UnachievableStructureError
 from ..lattice import Cell, Structure
 from .achievability import supported_mask, unsupported_cells
 from .milp import solve_milp
@@ -64,6 +64,7 @@ DEFAULT_MILP_MAX_NODES = 6_000
 _SIDES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
 _PULLS = ((0, 0, 1), *_SIDES)
 _SIX = ndimage.generate_binary_structure(3, 1)
+_PULL_WORDS = {"up": "pulled out upwards", "any": "pulled out up or sideways"}
 
 
 class FloatingStructureError(UnachievableStructureError):
@@ -155,8 +156,9 @@ def _sorted(cells: Iterable[Cell]) -> tuple[Cell, ...]:
 
 
 def _box(structure: Structure) -> tuple[Cell, Cell]:
+    """Where scaffold may go: the bounding box and one column around it, from the floor up."""
     lo, hi = structure.bounding_box
-    return (lo[0], lo[1], 0), hi
+    return (lo[0] - 1, lo[1] - 1, 0), (hi[0] + 1, hi[1] + 1, hi[2])
 
 
 def _inside(c: Cell, box: tuple[Cell, Cell]) -> bool:
@@ -164,9 +166,11 @@ def _inside(c: Cell, box: tuple[Cell, Cell]) -> bool:
     return all(lo[i] <= c[i] <= hi[i] for i in range(3))
 
 
-def monotone_paths(structure: Structure) -> tuple[dict[Cell, int], dict[Cell, Cell | None]]:
+def monotone_paths(structure: Structure, forbidden: Collection[Cell] = ()
+                   ) -> tuple[dict[Cell, int], dict[Cell, Cell | None]]:
     """0-1 BFS over the bounding box: for each cell, the fewest empty cells on a path from a
-    supported block (or the floor) that only goes up or sideways; and each cell's predecessor."""
+    supported block (or the floor) that only goes up or sideways, never through a ``forbidden``
+    empty cell; and each cell's predecessor."""
     box = _box(structure)
     occupied = set(structure.cells)
     ok = supported_mask(structure)
@@ -178,20 +182,27 @@ def monotone_paths(structure: Structure) -> tuple[dict[Cell, int], dict[Cell, Ce
     for x in range(lo[0], hi[0] + 1):                       # the floor supports layer 0
         for y in range(lo[1], hi[1] + 1):
             c = (x, y, 0)
-            if c not in dist:
+            if c not in dist and c not in forbidden:
                 dist[c], prev[c] = (0 if c in occupied else 1), None
                 (queue.appendleft if c in occupied else queue.append)(c)
     while queue:
         c = queue.popleft()
         for d in _PULLS:
             n = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
-            if not _inside(n, box):
+            if not _inside(n, box) or n in forbidden:
                 continue
             w = 0 if n in occupied else 1
             if dist[c] + w < dist.get(n, 1 << 30):
                 dist[n], prev[n] = dist[c] + w, c
                 (queue.appendleft if w == 0 else queue.append)(n)
     return dist, prev
+
+
+def _under(structure: Structure) -> set[Cell]:
+    """Empty cells right under a block of the structure: a scaffold block there could only be
+    pulled out sideways."""
+    occupied = set(structure.cells)
+    return {b for x, y, z in occupied if z > 0 and (b := (x, y, z - 1)) not in occupied}
 
 
 def monotone_bound(structure: Structure) -> int:
@@ -205,13 +216,17 @@ def monotone_bound(structure: Structure) -> int:
 
 
 # ---- choosing the scaffold ----------------------------------------------------------------------
-def greedy_scaffold(structure: Structure) -> set[Cell]:
+def greedy_scaffold(structure: Structure, pulls: str = "any") -> set[Cell]:
     """The lowest unsupported cell joined by its cheapest monotone path, until none is left."""
     added: set[Cell] = set()
     current = structure
+    forbidden = _under(structure) if pulls == "up" else set()
     while bad := unsupported_cells(current):
-        dist, prev = monotone_paths(current)
-        target = min(bad, key=lambda c: (dist[c], c[2], c[1], c[0]))
+        dist, prev = monotone_paths(current, forbidden)
+        reached = [c for c in bad if c in dist]
+        if not reached:
+            raise ScaffoldError(f"no scaffold {_PULL_WORDS[pulls]} reaches {list(bad[0])}", bad)
+        target = min(reached, key=lambda c: (dist[c], c[2], c[1], c[0]))
         path, c = [], target
         while c is not None:
             if c not in current:
@@ -222,8 +237,8 @@ def greedy_scaffold(structure: Structure) -> set[Cell]:
     return added
 
 
-def milp_scaffold(structure: Structure, *, time_limit: float = 10.0, mip_rel_gap: float = 0.0,
-                  max_nodes: int = DEFAULT_MILP_MAX_NODES):
+def milp_scaffold(structure: Structure, *, pulls: str = "any", time_limit: float = 10.0,
+                  mip_rel_gap: float = 0.0, max_nodes: int = DEFAULT_MILP_MAX_NODES):
     """Fewest scaffold blocks (module docstring); returns (cells, MilpResult). Raises `_TooLarge`
     when the MILP would have more than ``max_nodes`` cells."""
     import cvxpy as cp
@@ -235,8 +250,9 @@ def milp_scaffold(structure: Structure, *, time_limit: float = 10.0, mip_rel_gap
     occupied = set(structure.cells)
     cols = {(c[0] + dx, c[1] + dy) for c in bad for dx in range(-CANDIDATE_REACH, CANDIDATE_REACH + 1)
             for dy in range(-CANDIDATE_REACH, CANDIDATE_REACH + 1)}
+    forbidden = _under(structure) if pulls == "up" else set()
     cand = [(x, y, z) for x, y in cols for z in range(top + 1)
-            if (x, y, z) not in occupied and _inside((x, y, z), box)]
+            if (x, y, z) not in occupied and (x, y, z) not in forbidden and _inside((x, y, z), box)]
     nodes = list(bad) + cand
     if len(nodes) > max_nodes:
         raise _TooLarge(len(nodes))
@@ -278,39 +294,28 @@ def milp_scaffold(structure: Structure, *, time_limit: float = 10.0, mip_rel_gap
     return chosen, res
 
 
-def removal_order(structure: Structure, scaffold: Iterable[Cell], *, props: bool = False
-                  ) -> tuple[tuple[tuple[Cell, Cell], ...], tuple[Cell, ...]]:
-    """The order the scaffold comes out (highest first), each with its pull direction, such
-    that after every removal each block left holds to the floor through shared faces.
-
-    Returns (removals, props): the scaffold blocks that must stay because a floating part hangs on
-    them. Raises `FloatingStructureError` if there are any and ``props`` is False, and
-    `ScaffoldError` if a block that could go has no free direction to be pulled along."""
+def removal_order(structure: Structure, scaffold: Iterable[Cell], *, pulls: str = "any"
+                  ) -> tuple[tuple[Cell, Cell], ...]:
+    """The order the scaffold comes out (highest first), each with its pull direction (a unit
+    offset into a cell empty at that moment), such that after every removal each block left
+    holds to the floor through shared faces. Raises `ScaffoldError` when some block cannot go."""
     left = set(scaffold)
     standing = set(structure.cells) | left
+    ways = _PULLS if pulls == "any" else _PULLS[:1]
     out: list[tuple[Cell, Cell]] = []
-    stuck: set[Cell] = set()
-    while True:
-        for c in sorted(left - stuck, key=lambda c: (-c[2], c[1], c[0])):
-            pull = next((d for d in _PULLS if (c[0] + d[0], c[1] + d[1], c[2] + d[2]) not in standing), None)
-            if pull is None:
-                continue
-            if _all_grounded(standing - {c}):
+    while left:
+        for c in sorted(left, key=lambda c: (-c[2], c[1], c[0])):
+            pull = next((d for d in ways if (c[0] + d[0], c[1] + d[1], c[2] + d[2]) not in standing), None)
+            if pull is not None and _all_grounded(standing - {c}):
                 left.discard(c)
                 standing.discard(c)
                 out.append((c, pull))
                 break
         else:
-            break
-    if not left:
-        return tuple(out), ()
-    covered = [c for c in left if _all_grounded(standing - {c})]
-    if covered or _all_grounded(standing - left):
-        raise ScaffoldError(f"{len(left)} scaffold block(s) cannot be pulled out (every side is covered), "
-                            f"first {list(_sorted(covered or left)[0])}", _sorted(covered or left))
-    if not props:                    # what is left holds a part that touches nothing else
-        raise FloatingStructureError(floating_cells(structure))
-    return tuple(out), _sorted(left)
+            first = list(_sorted(left)[0])
+            raise ScaffoldError(f"{len(left)} scaffold block(s) cannot be {_PULL_WORDS[pulls]} without "
+                                f"something falling, first {first}", _sorted(left))
+    return tuple(out)
 
 
 def _all_grounded(cells: set[Cell]) -> bool:
@@ -320,34 +325,61 @@ def _all_grounded(cells: set[Cell]) -> bool:
     return bool(_grounded(s.grid, s.origin)[s.grid].all())
 
 
-def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = False,
+def props_for(structure: Structure) -> set[Cell]:
+    """Blocks that join each floating part to the rest for good: the cheapest monotone path from
+    the supported blocks to a floating cell, part after part."""
+    added: set[Cell] = set()
+    current = structure
+    while floating := floating_cells(current):
+        dist, prev = monotone_paths(current)
+        c = min(floating, key=lambda c: (dist.get(c, 1 << 30), c[2], c[1], c[0]))
+        path = []
+        while c is not None:
+            if c not in current:
+                path.append(c)
+            c = prev[c]
+        added.update(path)
+        current = current.add(*path)
+    return added
+
+
+def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = False, pulls: str = "any",
                   time_limit: float = 10.0, milp_max_nodes: int = DEFAULT_MILP_MAX_NODES,
                   name: str = "structure") -> Scaffold:
     """Choose a scaffold for ``structure`` (empty when it is achievable) and its removal order.
 
     ``method``: ``"milp"`` (fewest blocks, time-limited, greedy above ``milp_max_nodes`` cells) or
-    ``"greedy"``. ``props``: keep the blocks a floating part hangs on instead of refusing it."""
+    ``"greedy"``. ``props``: join floating parts to the rest with blocks that stay (`props_for`)
+    instead of refusing them. ``pulls``: ``"up"`` (default) puts no scaffold under a block of the
+    structure, so every scaffold block comes out upwards, the reverse of an ordinary placement;
+    ``"any"`` also allows sideways pulls (fewer blocks, but the robot must reach a side face)."""
     if method not in METHODS:
         raise InvalidInputError(f"unknown scaffold method {method!r}; choose one of {', '.join(METHODS)}")
+    if pulls not in _PULL_WORDS:
+        raise InvalidInputError(f"unknown pulls {pulls!r}; choose one of {', '.join(_PULL_WORDS)}")
     floating = floating_cells(structure)
     if floating and not props:
         raise FloatingStructureError(floating, name)
     t0 = time.perf_counter()
-    bound = monotone_bound(structure)
+    kept = props_for(structure) if floating else set()
+    permanent = structure.add(*kept) if kept else structure
+    bound = monotone_bound(permanent)
     gap: float | None = None
     if bound == 0:
         cells, status = set(), "achievable"
     elif method == "greedy":
-        cells, status = greedy_scaffold(structure), "greedy"
+        cells, status = greedy_scaffold(permanent, pulls), "greedy"
     else:
         try:
-            cells, res = milp_scaffold(structure, time_limit=time_limit, max_nodes=milp_max_nodes)
+            cells, res = milp_scaffold(permanent, pulls=pulls, time_limit=time_limit, max_nodes=milp_max_nodes)
             status, gap = res.status, res.gap
-            bound = max(bound, int(np.ceil(res.bound - 1e-6)))
         except _TooLarge:
-            cells, status = greedy_scaffold(structure), "greedy (too large for the MILP)"
-    built = structure.add(*cells) if cells else structure
+            cells, status = greedy_scaffold(permanent, pulls), "greedy (too large for the MILP)"
+        except SolverError as exc:           # infeasible among its candidates: the greedy looks further
+            cells, status = greedy_scaffold(permanent, pulls), f"greedy (MILP: {exc})"
+    built = permanent.add(*cells) if cells else permanent
     if unsupported_cells(built):                 # second route: the bottom-up checker itself
         raise ScaffoldError(f"{name}: the {method} scaffold leaves cells unsupported", unsupported_cells(built))
-    removal, kept = removal_order(structure, cells, props=props)
-    return Scaffold(_sorted(cells), removal, kept, method, status, bound, gap, time.perf_counter() - t0)
+    removal = removal_order(permanent, cells, pulls=pulls)
+    return Scaffold(_sorted(cells | kept), removal, _sorted(kept), method, status, bound, gap,
+                    time.perf_counter() - t0)

@@ -95,6 +95,16 @@ class BuildState:
             x, y = cell[0] - self.floor.x0, cell[1] - self.floor.y0
             self.heights[x, y] = max(self.heights[x, y], cell[2] + 1)
 
+    def remove(self, cell: Cell) -> None:
+        """Take the built block at ``cell`` out (a scaffold block); the column's height follows."""
+        if cell not in self.built:
+            raise InvalidInputError(f"no built block at {cell}")
+        if self.standing_on((cell[0], cell[1])) and self.height((cell[0], cell[1])) == cell[2] + 1:
+            raise InvalidInputError(f"robot {self.standing_on((cell[0], cell[1]))[0]} stands on {cell}")
+        self.built.remove(cell)
+        x, y = cell[0] - self.floor.x0, cell[1] - self.floor.y0
+        self.heights[x, y] = max((c[2] + 1 for c in self.built if c[:2] == cell[:2]), default=0)
+
     def drop_feed(self, column: Column, block: int) -> Cell:
         """The operator sets a block down at a feed column; returns its cell."""
         if column not in self.feeds:

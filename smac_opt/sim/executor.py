@@ -171,7 +171,13 @@ class Simulation:
         self.filling: set[Cell] = set()           # cells a robot is setting a block into right now
         self.ledger = BlockLedger()
         self.placed_at: dict[Cell, float] = {}
-        self.blueprint = [t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"]
+        scaffold = plan.scaffold.tasks if plan.scaffold else ()
+        self.scaffold = [t.cell for t in scaffold if t.purpose == "remove"]    # in removal order
+        self._removal_before = {t.seq: p.seq for p, t in zip(
+            [t for t in scaffold if t.purpose == "remove"][:-1], [t for t in scaffold if t.purpose == "remove"][1:])}
+        builds = [t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"]
+        self._builds_left = len(builds)
+        self.blueprint = [c for c in builds if c not in set(self.scaffold)]   # what stands at the end
         self.required = len(self.blueprint)
         self.violations: list[str] = []
         self.events: list[dict] = []
@@ -222,6 +228,7 @@ class Simulation:
         self.log(None, "site", version=LOG_VERSION, floor=[site.floor.x0, site.floor.y0, site.floor.x1, site.floor.y1],
                  feeds=[list(f) for f in site.feeds], homes=[list(h) for h in site.homes],
                  blueprint=[list(cell) for cell in self.blueprint],
+                 **({"scaffold": [list(cell) for cell in self.scaffold]} if self.scaffold else {}),
                  robots=[{"id": r.id, "anchor": str(r.face), "anchor_foot": int(r.foot)} for r in self.robots],
                  geometry=_jsonable(dataclasses.asdict(self.geometry)),
                  timing={"mode": c.timing, "step_s": c.step_s, "engage_s": c.engage_s, "disengage_s": c.disengage_s})
@@ -379,6 +386,10 @@ class Simulation:
             need.append(("round built", k - 1))
         if t.kind == "pick" and t.purpose != "remove" and t.seq >= 0:  # a replacement's pick waits at the feed
             need.append(("lies", t.block, t.cell))
+        if t.purpose == "remove" and t.seq >= 0:    # scaffold: once all is built, one block after the other
+            need.append(("built all",))
+            if t.seq in self._removal_before:
+                need.append(("task done", self._removal_before[t.seq]))
         if t.kind == "place" and t.attach is not None and t.attach.cell[2] >= 0:
             need.append(("placed", t.attach.cell))
         if t.stance.cell[2] >= 0:
@@ -729,7 +740,10 @@ class Simulation:
         self._placement[cell] = dataclasses.replace(t, stance=robot.face)
         if t.attach.cell[2] >= 0:
             self._attached_on[t.attach.cell].add(cell)
-        if t.seq in self._round_of:  # not a replacement
+        if t.seq >= 0:  # not a replacement
+            self._builds_left -= 1
+            if not self._builds_left:
+                self.fire(("built all",))
             k = self._round_of[t.seq]
             self._round_placed[k] += 1
             if self._round_placed[k] == self._round_builds[k]:
@@ -901,14 +915,18 @@ class Simulation:
         self._assign(robot, chain)
 
     def _until_removable(self, r: Robot, t: Task):
-        """Wait until no other foot stands on the failed block and no block is being set next to it
-        (at most ``retry_wait_s`` x ``max_retries``). True to go on; False, with the rest of the
+        """Wait until no other foot stands on the block and no block is being set next to it. A
+        scaffold block (a planned removal) is waited for as long as it takes. For a failed block,
+        at most ``retry_wait_s`` x ``max_retries``: True to go on; False, with the rest of the
         replacement dropped and the block kept, if it was built upon meanwhile or stays stood on."""
+        if t.seq >= 0:                       # a scaffold block: it comes out, whatever is set on it
+            while (feet := self._in_the_way(r, t.cell)) is not None:
+                r.waiting_for = f"the scaffold block at {list(t.cell)} to be free to take out"
+                yield from self._waiting(r, self._change, blocked_by=feet[0] if feet else None, give_way=False)
+            return True
         deadline = self.env.now + self.config.retry_wait_s * max(1, self.config.max_retries)
         while (why := self._kept_because(t.cell)) is None:
-            feet = [f for f in (Face(t.cell, d) for d in DIRECTIONS) if self.docked.get(f, r.id) != r.id]
-            near = [c for c in self.filling if _manhattan(c, t.cell) == 1]
-            if not feet and not near:
+            if (feet := self._in_the_way(r, t.cell)) is None:
                 return True
             if self.env.now >= deadline:
                 why = f"robot {self.docked[feet[0]]} stays on it" if feet else "a block is being set next to it"
@@ -923,6 +941,13 @@ class Simulation:
         self._next_repair()
         return False
 
+    def _in_the_way(self, r: Robot, cell: Cell) -> list[Face] | None:
+        """Other robots' feet on the block at ``cell`` (maybe none, when a block is being set next
+        to it), or None when nothing keeps it from being taken out."""
+        feet = [f for f in (Face(cell, d) for d in DIRECTIONS) if self.docked.get(f, r.id) != r.id]
+        near = any(_manhattan(c, cell) == 1 for c in self.filling)
+        return feet if feet or near else None
+
     def _next_repair(self) -> None:
         """The replacement under way ended: start the next one found meanwhile, if any."""
         self._repairing = None
@@ -936,7 +961,9 @@ class Simulation:
         self.network.remove_block(t.cell)
         self._hops_cache = None
         del self.placed_at[t.cell]
-        self._holes.add(t.cell)
+        self._attached_on.pop(t.cell, None)
+        if t.seq < 0:
+            self._holes.add(t.cell)
         r.carrying, r.carry_foot = t.block, r.free_foot
         self._changed()
         self.log(r.id, "removed", attach=str(t.attach), **data)
@@ -950,7 +977,8 @@ class Simulation:
         self.log(r.id, "returned", start=start, block=t.block, cell=list(t.cell), stance=str(r.face),
                  foot=int(r.carry_foot))
         r.carrying = r.carry_foot = None
-        self._feed_first(self._fresh[t.block], t.cell)
+        if t.block in self._fresh:
+            self._feed_first(self._fresh[t.block], t.cell)
 
     def _until_lies(self, r: Robot, t: Task):
         """Wait at the stance until the task's block lies in its cell; returns the task. A robot

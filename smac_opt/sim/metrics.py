@@ -21,7 +21,8 @@ def lower_bound_s(blocks: int, robots: int, *, engage_s: float, disengage_s: flo
 class SimResult:
     """Metrics of one run. Times in simulated seconds (``makespan_s``: until the last robot
     finished its last task); ``steps`` counts inching steps;
-    ``planner_wall_s`` is the real time of the construction plan plus every Face* query."""
+    ``planner_wall_s`` is the real time of the construction plan plus every Face* query;
+    ``scaffold_placed``/``scaffold_removed`` count the temporary blocks built and taken out."""
 
     success: bool
     failure: str | None
@@ -38,6 +39,8 @@ class SimResult:
     planner_wall_s: float
     wall_s: float
     events: tuple[dict, ...]
+    scaffold_placed: int = 0
+    scaffold_removed: int = 0
 
     @property
     def ratio_to_lower_bound(self) -> float:
@@ -50,7 +53,8 @@ class SimResult:
                 "robots": list(self.robots), "blocks_ferried": self.blocks_ferried, "messages": self.messages,
                 "bytes": self.bytes, "lower_bound_s": self.lower_bound_s,
                 "ratio_to_lower_bound": self.ratio_to_lower_bound, "violations": list(self.violations),
-                "planner_wall_s": self.planner_wall_s, "wall_s": self.wall_s}
+                "planner_wall_s": self.planner_wall_s, "wall_s": self.wall_s,
+                "scaffold_placed": self.scaffold_placed, "scaffold_removed": self.scaffold_removed}
 
     def write_events(self, path: str | os.PathLike) -> None:
         """The event log as JSON Lines, written atomically."""
@@ -71,4 +75,12 @@ class SimResult:
                    lower_bound_s(required, len(sim.robots), engage_s=c.engage_s, disengage_s=c.disengage_s,
                                  feed_interval_s=c.feed_interval_s),
                    tuple(sim.violations), sim.plan.wall_time + sim.nav_wall_s, wall_s,
-                   tuple(sim.events))
+                   tuple(sim.events), *_scaffold_counts(sim))
+
+
+def _scaffold_counts(sim) -> tuple[int, int]:
+    """Scaffold blocks placed and taken out in the run (failed-block replacements not counted)."""
+    cells = set(sim.scaffold)
+    placed = sum(1 for e in sim.events if e["event"] == "placed" and tuple(e["cell"]) in cells)
+    removed = sum(1 for e in sim.events if e["event"] == "removed" and tuple(e["cell"]) in cells)
+    return placed, removed

@@ -19,7 +19,8 @@ never decrease along the log.
     ``version`` 1; ``floor`` ``[x0, y0, x1, y1]``, inclusive floor columns,
     whose cells ``(x, y, -1)`` are solid; ``feeds`` ``[[x, y], ...]``;
     ``homes`` ``[[x, y, -1], ...]``; ``blueprint`` ``[[x, y, z], ...]``, the
-    cells to build, once each; ``robots`` ``[{"id", "anchor", "anchor_foot"}]``,
+    cells to build, once each; ``scaffold`` (optional) ``[[x, y, z], ...]``, cells
+    built and then taken out again; ``robots`` ``[{"id", "anchor", "anchor_foot"}]``,
     each docked by ``anchor_foot`` (1 or 2) on ``anchor``, the other foot free;
     ``geometry``, the `InchwormGeometry` fields; ``timing`` ``{"mode": "paper"
     | "ompl", "step_s", "engage_s", "disengage_s"}`` (s).
@@ -55,7 +56,10 @@ never decrease along the log.
     ``start``, ``block``, ``cell``, ``attach``, ``stance``, ``foot``: the robot
     takes a placed (failed) block out of its cell, the reverse of setting it
     against ``attach``: no block is set against it and no foot stands on it.
-    Afterwards that foot holds it and the cell is empty.
+    Afterwards that foot holds it and the cell is empty. A scaffold block may have
+    blocks set against it (smart scaffolding releases them); it is pulled out
+    away from ``attach`` (the cell that way must be empty), and afterwards every
+    placed block still holds to the floor through shared faces.
 ``returned``
     ``start``, ``block``, ``cell`` (a feed), ``stance``, ``foot``: at a feed the
     operator takes the block the foot holds (at least ``disengage_s``); it has
@@ -75,7 +79,8 @@ a cell holds one block; picks take a block from where it lies; placements
 go into empty blueprint cells, against a solid face (floor or placed block,
 never a loose one) that faces the cell; a removal takes a placed block no
 other is set against and no foot stands on; at the end nothing is loose or
-carried, none is left with the operator, and every blueprint cell is placed. Feet: steps start from the
+carried, none is left with the operator, every blueprint cell is placed and no
+scaffold block is left. Feet: steps start from the
 anchored face and foot, ``from`` is where the moving foot is, the carry
 fields match what the robot holds, docked faces are exposed and no face is
 docked by two feet; no block is set into a cell a docked face looks into.
@@ -214,6 +219,7 @@ class _Replay:
         self.feeds = {(int(x), int(y)) for x, y in header["feeds"]}
         blueprint = [_cell(c) for c in header["blueprint"]]
         self.blueprint, self.required = set(blueprint), len(blueprint)
+        self.scaffold = {_cell(c) for c in header.get("scaffold", ())}
         timing = header["timing"]
         self.mode = timing["mode"]
         if self.mode not in ("paper", "ompl"):
@@ -462,7 +468,7 @@ class _Replay:
         if self.where.get(block) != ("held", rid, foot):
             self.flag(t, f"{who} with foot {foot}, but {self.describe(block)}")
         self.check_free_cell(t, who, cell)
-        if name == "placed" and cell not in self.blueprint:
+        if name == "placed" and cell not in self.blueprint and cell not in self.scaffold:
             self.flag(t, f"{who}, but the cell is not in the blueprint")
         below = Face((cell[0], cell[1], cell[2] - 1), Direction.PZ)
         if name == "handed-off" and attach != below:
@@ -490,20 +496,42 @@ class _Replay:
             self.flag(t, f"{who}, but {self.describe(block)}")
         if robot.held.get(foot) is not None:
             self.flag(t, f"{who} with foot {foot}, but that foot already holds block {robot.held[foot]}")
-        if self.attached.get(cell) != attach:
+        scaffold = cell in self.scaffold
+        if scaffold:
+            away = tuple(2 * c - a for c, a in zip(cell, attach.cell))
+            if attach.facing_cell != cell:
+                self.flag(t, f"{who} away from {attach}, but that face looks into {_c(attach.facing_cell)}")
+            elif self.content(away) is not None or self.solid(away):
+                self.flag(t, f"{who} toward {_c(away)}, but that cell holds {self.content(away) or 'the floor'}")
+        elif self.attached.get(cell) != attach:
             self.flag(t, f"{who} against {attach}, but it was set against {self.attached.get(cell)}")
         on = sorted(c for c, a in self.attached.items() if a.cell == cell)
-        if on:
+        if on and not scaffold:
             self.flag(t, f"{who}, but block {self.placed[on[0]]} at {_c(on[0])} is set against it")
         for face, (r, f) in sorted(self.owner.items()):
             if face.cell == cell:
                 self.flag(t, f"{who}, but robot {r}'s foot {f} stands on it ({face})")
         del self.placed[cell], self.attached[cell]      # reach is checked with the cell empty
+        if scaffold and (loose := self.ungrounded()):
+            self.flag(t, f"{who}, and {len(loose)} placed block(s) no longer hold to the floor, "
+                         f"first {_c(loose[0])}")
         self.check_stance(t, rid, who, stance, foot, attach)
         self.where.pop(block, None)
         self.undock(rid, foot)
         robot.held[foot] = block
         self.where[block] = ("held", rid, foot)
+
+    def ungrounded(self) -> list[Cell]:
+        """Placed blocks with no chain of shared faces down to a block on the floor."""
+        seen = {c for c in self.placed if c[2] == 0}
+        todo = list(seen)
+        while todo:
+            x, y, z = todo.pop()
+            for n in ((x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z), (x, y, z + 1), (x, y, z - 1)):
+                if n in self.placed and n not in seen:
+                    seen.add(n)
+                    todo.append(n)
+        return sorted((c for c in self.placed if c not in seen), key=lambda c: (c[2], c[1], c[0]))
 
     def returned(self, t: float, rid: int, ev: dict) -> None:
         robot = self.robots[rid]
@@ -577,6 +605,9 @@ class _Replay:
             more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
             self.flag(t, f"at the end, {len(missing)} blueprint cell(s) never placed: "
                          f"{', '.join(_c(c) for c in missing[:5])}{more}")
+        left = sorted((c for c in self.scaffold if c in self.placed), key=lambda c: (c[2], c[1], c[0]))
+        if left:
+            self.flag(t, f"at the end, {len(left)} scaffold block(s) still stand, first at {_c(left[0])}")
         shown = tuple(self.violations) + ((f"... and {self.hidden} more violation(s)",) if self.hidden else ())
         placed = sum(1 for w in self.where.values() if w[0] == "placed")
         return ReplayReport(not shown, shown, placed, self.required, t, self.steps)
