@@ -173,6 +173,15 @@ def upside_down_l() -> Structure:
     return Structure.from_cells(column + arm + hanging)
 
 
+def hook() -> Structure:
+    """An upside-down L the paper's robot can build with a scaffold: a 2 x 2 tower 3 high, an arm
+    2 wide reaching 3 columns out on top, and its tip hanging one block down. 20 blocks; (4, 0, 1)
+    and (4, 1, 1) are unsupported (`smac check hook --scaffold`)."""
+    tower = [(x, y, z) for x in range(2) for y in range(2) for z in range(3)]
+    arm = [(x, y, 2) for x in range(2, 5) for y in range(2)]
+    return Structure.from_cells(tower + arm + [(4, 0, 1), (4, 1, 1)])
+
+
 @dataclass(frozen=True)
 class Builtin:
     """A named built-in structure."""
@@ -196,6 +205,7 @@ BUILTINS: dict[str, Builtin] = {
         Builtin("arch", arch, "two pillars and a lintel (legal overhang)"),
         Builtin("bridge", bridge, "deck on two piers with cantilevers (legal overhang)"),
         Builtin("upside-down-l", upside_down_l, "unachievable upside-down L overhang"),
+        Builtin("hook", hook, "2x2 tower, arm with a hanging tip (builds with --scaffold)"),
     )
 }
 

@@ -18,7 +18,8 @@ def test_pyramid_is_the_papers_316_blocks():
 @pytest.mark.parametrize(
     "name, blocks",
     [("plane", 100), ("cube", 27), ("hollow-cube", 2168), ("stairs", 20), ("tower", 32),
-     ("temple", 100), ("castle", 152), ("arch", 11), ("bridge", 32), ("upside-down-l", 9)],
+     ("temple", 100), ("castle", 152), ("arch", 11), ("bridge", 32), ("upside-down-l", 9),
+     ("hook", 20)],
 )
 def test_builtin_block_counts(name, blocks):
     assert len(structures.get(name)) == blocks
@@ -32,9 +33,10 @@ def test_parametrized_counts_follow_the_docstring_formulas():
     assert len(structures.pyramid(base=6, steps=3, floor=False)) == 36 + 16 + 4
 
 
-def test_every_builtin_but_the_upside_down_l_is_achievable():
+def test_every_builtin_but_the_upside_down_ls_is_achievable():
     for name, builtin in structures.BUILTINS.items():
-        assert bool(unsupported_cells(builtin.factory())) == (name == "upside-down-l"), name
+        assert bool(unsupported_cells(builtin.factory())) == (name in ("upside-down-l", "hook")), name
+    assert unsupported_cells(structures.hook()) == ((4, 0, 1), (4, 1, 1))
 
 
 def test_bad_parameters_and_names():

@@ -12,13 +12,14 @@ from ..errors import InvalidInputError
 from ..formats import atomic_write, load_structure
 from ..planning.claims import CLAIM_RULES
 from ..planning.plan import METHODS, plan_construction
-from ..site import Site, parse_column
+from ..site import parse_column
 from . import app
 from .output import (
     MAX_ROBOTS, check_count, check_distinct, check_figure_path, check_file_path, check_number, console, emit_json,
     seed_option,
 )
-from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
+from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StructureArg, UpAxisOpt, scaffold_for,
+                        site_for, structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -41,6 +42,9 @@ def plan(
     json_out: Annotated[bool, typer.Option("--json", help="Print the whole plan as JSON.")] = False,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Per-layer picture (.png, .pdf, .svg).")] = None,
     save: Annotated[Optional[Path], typer.Option("--save", help="Write the plan JSON to this file.")] = None,
+    scaffold: ScaffoldOpt = False,
+    scaffold_method: ScaffoldMethodOpt = "milp",
+    props: PropsOpt = False,
 ) -> None:
     """Plan the build: divisions per layer, claims, ferry routes and the ordered tasks.
 
@@ -58,8 +62,10 @@ def plan(
     check_distinct({"--save": save, "--plot": plot})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
-    site = Site.default(s, robots, feeds=feeds, seed=seed)
-    result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name)
+    temporary = scaffold_for(s, name, scaffold_method, props, time_limit) if scaffold else None
+    site = site_for(s, robots, feeds=feeds, seed=seed, scaffold=temporary)
+    result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
+                               scaffold=temporary)
     if save is not None:
         with atomic_write(save) as fh:
             fh.write(result.to_json())
@@ -92,3 +98,7 @@ def _print_summary(result) -> None:
     console.print(f"{sm['tasks']} tasks: {sm['handoffs']} hand-offs, {sm['step_asides']} step-asides, "
                   f"{sm['out_of_reach']} out of fixed-base reach; travel per robot (cells) "
                   f"{sm['travel_per_robot']}; planned in {sm['wall_time']:.2f} s")
+    if sm["scaffold"] is not None:
+        sc = sm["scaffold"]
+        console.print(f"scaffold: {sc['placed']} temporary block(s) placed and {sc['removed']} taken out; "
+                      f"{sc['props']} prop(s) stay")

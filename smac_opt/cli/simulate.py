@@ -21,7 +21,8 @@ from ..formats import atomic_write, load_structure
 from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
-from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
+from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StructureArg, UpAxisOpt, scaffold_for,
+                        site_for, structure_name)
 
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png")
@@ -48,27 +49,26 @@ def geometry_named(name: str):
 
 
 def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str, faults: str | None,
-                   show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper"):
+                   show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper", scaffold=None):
     """Plan (every task checked with the real kinematics, or refused) and simulate; returns
     (plan, result). Every option is checked before the plan is made. Shared by `smac simulate`
-    and `smac demo`."""
+    and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with and take out."""
     from ..planning import plan_construction
     from ..planning.claims import CLAIM_RULES
     from ..sim import Faults, SimConfig, simulate
-    from ..site import Site
 
     geometry = geometry_named(links)
     config = SimConfig(timing=timing, seed=seed, feed_interval_s=feed_interval_s)
     if claim not in CLAIM_RULES:
         raise InvalidInputError(f"unknown claim rule {claim!r}; expected one of {', '.join(CLAIM_RULES)}")
-    site = Site.default(structure, robots, seed=seed)
+    site = site_for(structure, robots, seed=seed, scaffold=scaffold)
     fault_spec = Faults.parse(faults).check(structure, robots, floor=site.floor.columns())
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True, disable=not show_progress) as bar:
         bar.add_task("planning (every grip and walk checked)", total=None)
-        plan = plan_construction(structure, site=site, claim=claim, geometry=geometry)
+        plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold)
         bar.update(bar.task_ids[0], visible=False)
-        task = bar.add_task("placing blocks", total=len(structure))
+        task = bar.add_task("placing blocks", total=plan.blocks)
         result = simulate(plan, geometry, config=config, faults=fault_spec,
                           progress=lambda placed, required: bar.update(task, completed=placed, total=required))
     return plan, result
@@ -106,6 +106,9 @@ def simulate_cmd(
                      ] = "paper",
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
+    scaffold: ScaffoldOpt = False,
+    scaffold_method: ScaffoldMethodOpt = "milp",
+    props: PropsOpt = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary JSON.")] = False,
 ) -> None:
     """Build STRUCTURE in simulation with N robots. Exit 1 if the plan is refused (a block the robot
@@ -118,12 +121,16 @@ def simulate_cmd(
                             low=0.0, high=1e7, unit="s")
     try:
         s = load_structure(structure, up_axis=up_axis, pitch=pitch)
+        name = structure_name(structure)
+        temporary = scaffold_for(s, name, scaffold_method, props) if scaffold else None
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
-                                      show_progress=show, feed_interval_s=interval, links=links)
+                                      show_progress=show, feed_interval_s=interval, links=links,
+                                      scaffold=temporary)
         report = replay(result.events)
-        summary = {"structure": structure_name(structure), "robots_count": robots, "seed": seed, "claim": claim,
+        summary = {"structure": name, "robots_count": robots, "seed": seed, "claim": claim,
                    "timing": timing, "links": links, **result.to_dict(),
+                   **({} if temporary is None else {"scaffold": temporary.to_dict()}),
                    "replay": {"ok": report.ok, "first_violation": report.first()}}
         if out is not None:
             write_run(out, summary, result, title=f"{structure_name(structure)}, {robots} robots")
@@ -135,6 +142,9 @@ def simulate_cmd(
         emit_json(summary)
     else:
         console.print(robots_table(result))
+        if temporary is not None:
+            console.print(f"scaffold: {result.scaffold_placed} temporary block(s) placed and "
+                          f"{result.scaffold_removed} taken out; {len(temporary.props)} prop(s) stay")
         if result.failure:
             console.print(f"[red]{result.failure}[/red]")
         console.print("replay of the event log: " + ("clean" if report.ok else f"[red]{report.first()}[/red]"))

@@ -11,6 +11,7 @@ from rich.table import Table
 from .. import structures
 from ..formats import check_save, load_structure, save_structure
 from ..lattice import Structure
+from ..site import Site
 from ..planning.achievability import unsupported_cells
 from . import app
 from .output import check_figure_path, console, emit_json
@@ -63,7 +64,7 @@ def list_structures(json_out: Annotated[bool, typer.Option("--json", help="Print
 ScaffoldOpt = Annotated[bool, typer.Option(
     "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
 ScaffoldMethodOpt = Annotated[str, typer.Option(
-    "--scaffold-method", help="milp (fewest blocks, HiGHS) or greedy.")]
+    "--scaffold-method", help="milp (fewest blocks, HiGHS), greedy, or columns (one under every hanging cell).")]
 PropsOpt = Annotated[bool, typer.Option(
     "--props", help="Keep for good the scaffold blocks a floating part hangs on, instead of refusing it.")]
 
@@ -73,6 +74,15 @@ def scaffold_for(s: Structure, name: str, method: str, props: bool, time_limit: 
     from ..planning.scaffold import plan_scaffold
 
     return plan_scaffold(s, method=method, props=props, time_limit=time_limit, name=name)
+
+
+def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
+    """`Site.default`; with a scaffold, around structure and scaffold, with room to pull blocks out."""
+    from ..planning.plan import SCAFFOLD_MARGIN
+
+    if scaffold is None:
+        return Site.default(structure, robots, feeds=feeds, seed=seed)
+    return Site.default(scaffold.with_structure(structure), robots, feeds=feeds, seed=seed, margin=SCAFFOLD_MARGIN)
 
 
 @app.command("check")

@@ -35,6 +35,7 @@ from ..site import Column, Site
 from .ferry import FerryNetwork
 from .placement import StanceChooser
 from .reach import PlacementReach
+from .scaffold import PULLS
 from .state import BuildState
 from .tasks import Task
 
@@ -269,24 +270,30 @@ class TaskBuilder:
 
     # ---- scaffold ------------------------------------------------------------
     def take_out(self, cell: Cell, pull: Cell) -> None:
-        """Take the scaffold block at ``cell`` out, pulled along ``pull`` (a unit offset: up, or
-        sideways into an empty cell), with the robot nearest it, and hand it to the operator at
-        the nearest feed. The reverse of setting it against the face behind it, so the grip is
-        checked with the block held and its cell empty (`Worksite.removal`)."""
+        """Take the scaffold block at ``cell`` out with the robot nearest it and hand it to the
+        operator at the nearest feed. It is pulled along ``pull`` (a unit offset: up, or sideways
+        into an empty cell) or, if no stance grips it that way, along another free direction. The
+        reverse of setting it against the face behind, so the grip is checked with the block held
+        and its cell empty (`Worksite.removal`)."""
         self.layer = cell[2]
         block = next(t.block for t in reversed(self.tasks) if t.kind == "place" and t.cell == cell)
         col = (cell[0], cell[1])
-        behind = (cell[0] - pull[0], cell[1] - pull[1], cell[2] - pull[2])
-        attach = Face(behind, direction_of(pull))
         robot = min(self.state.stance, key=lambda r: (_distance(self.state.stance[r].cell, cell), r))
         if self.state.height(col) == cell[2] + 1:
             self._clear_column(col)
         reasons: Counter = Counter()
         stances = [f for f in self._ranked(robot, cell) if f.cell != cell]
-        found = self._reach(robot, stances, attach, True, reasons, taking_out=cell)
-        if found is None:
-            raise InfeasiblePlanError(f"scaffold block at {list(cell)}: robot {robot} has no stance to take it out "
-                                      f"along {list(pull)} from ({_reasons(reasons)})", [cell])
+        pulls = [pull] + [d for d in PULLS if d != pull]
+        for d in pulls:
+            if self.state.occupied((cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])):
+                continue
+            attach = Face((cell[0] - d[0], cell[1] - d[1], cell[2] - d[2]), direction_of(d))
+            found = self._reach(robot, stances, attach, True, reasons, taking_out=cell)
+            if found is not None:
+                break
+        else:
+            raise InfeasiblePlanError(f"scaffold block at {list(cell)}: robot {robot} has no stance to pull it "
+                                      f"out from ({_reasons(reasons)})", [cell])
         self._emit(robot, "pick", "remove", found[0], found[1], cell=cell, attach=attach, block=block)
         self.state.remove(cell)
         self.work.remove(cell)

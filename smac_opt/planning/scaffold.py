@@ -19,6 +19,8 @@ Choosing the scaffold:
 * ``greedy``: bottom-up, join the lowest unsupported cell to the supported
   blocks by the cheapest *monotone* path (up or sideways, never down: the
   bottom-up rule's support paths) through empty cells, 0-1 BFS; repeat.
+* ``columns``: a column under every hanging cell, so each is set down on a block
+  as usual (the robot sets blocks sideways only where a stance lines up with the face).
 * ``milp``: fewest scaffold blocks as a support arborescence on HiGHS via
   cvxpy. Every occupied cell that is not already supported takes exactly one
   parent: the cell below it or an in-layer neighbour, itself occupied; layer
@@ -55,14 +57,15 @@ from ..lattice import Cell, Structure
 from .achievability import supported_mask, unsupported_cells
 from .milp import solve_milp
 
-METHODS = ("milp", "greedy")
+METHODS = ("milp", "greedy", "columns")
 CANDIDATE_REACH = 2
 """Columns (Chebyshev) around an unsupported cell where the MILP may put scaffold."""
 DEFAULT_MILP_MAX_NODES = 6_000
 """Above this many MILP cells ``milp`` falls back to ``greedy`` (status says so)."""
 
 _SIDES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
-_PULLS = ((0, 0, 1), *_SIDES)
+PULLS = ((0, 0, 1), *_SIDES)
+"""Directions a scaffold block may be pulled out along: up first, then sideways."""
 _SIX = ndimage.generate_binary_structure(3, 1)
 _PULL_WORDS = {"up": "pulled out upwards", "any": "pulled out up or sideways"}
 
@@ -187,7 +190,7 @@ def monotone_paths(structure: Structure, forbidden: Collection[Cell] = ()
                 (queue.appendleft if c in occupied else queue.append)(c)
     while queue:
         c = queue.popleft()
-        for d in _PULLS:
+        for d in PULLS:
             n = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
             if not _inside(n, box) or n in forbidden:
                 continue
@@ -234,6 +237,20 @@ def greedy_scaffold(structure: Structure, pulls: str = "any") -> set[Cell]:
             c = prev[c]
         added.update(path)
         current = current.add(*path)
+    return added
+
+
+def column_scaffold(structure: Structure) -> set[Cell]:
+    """A column under every unsupported cell that has nothing below it, down to the first block
+    or the floor: every hanging cell is then set down on the block under it, as the paper's
+    builder sets blocks, and only the scaffold comes out sideways."""
+    occupied = set(structure.cells)
+    added: set[Cell] = set()
+    for x, y, z in unsupported_cells(structure):
+        k = z - 1
+        while k >= 0 and (x, y, k) not in occupied:
+            added.add((x, y, k))
+            k -= 1
     return added
 
 
@@ -301,7 +318,7 @@ def removal_order(structure: Structure, scaffold: Iterable[Cell], *, pulls: str 
     holds to the floor through shared faces. Raises `ScaffoldError` when some block cannot go."""
     left = set(scaffold)
     standing = set(structure.cells) | left
-    ways = _PULLS if pulls == "any" else _PULLS[:1]
+    ways = PULLS if pulls == "any" else PULLS[:1]
     out: list[tuple[Cell, Cell]] = []
     while left:
         for c in sorted(left, key=lambda c: (-c[2], c[1], c[0])):
@@ -348,8 +365,8 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
                   name: str = "structure") -> Scaffold:
     """Choose a scaffold for ``structure`` (empty when it is achievable) and its removal order.
 
-    ``method``: ``"milp"`` (fewest blocks, time-limited, greedy above ``milp_max_nodes`` cells) or
-    ``"greedy"``. ``props``: join floating parts to the rest with blocks that stay (`props_for`)
+    ``method``: ``"milp"`` (fewest blocks, time-limited, greedy above ``milp_max_nodes`` cells),
+    ``"greedy"`` or ``"columns"`` (`column_scaffold`: more blocks, no hanging cell set sideways). ``props``: join floating parts to the rest with blocks that stay (`props_for`)
     instead of refusing them. ``pulls``: ``"up"`` (default) puts no scaffold under a block of the
     structure, so every scaffold block comes out upwards, the reverse of an ordinary placement;
     ``"any"`` also allows sideways pulls (fewer blocks, but the robot must reach a side face)."""
@@ -369,6 +386,8 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
         cells, status = set(), "achievable"
     elif method == "greedy":
         cells, status = greedy_scaffold(permanent, pulls), "greedy"
+    elif method == "columns":
+        cells, status = column_scaffold(permanent), "columns"
     else:
         try:
             cells, res = milp_scaffold(permanent, pulls=pulls, time_limit=time_limit, max_nodes=milp_max_nodes)

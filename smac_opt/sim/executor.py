@@ -766,6 +766,23 @@ class Simulation:
         if self.network.led.get(cell) is Led.WAITING:
             self.network.led[cell] = Led.INCORPORATED
 
+    def _report_removal(self, cell: Cell, neighbours: list[Cell]):
+        """A scaffold block came out: its neighbours flash red (paper §III-C, "an adjacent block has
+        been removed") and flood the news to the home block; once it is there they turn green."""
+        around = [n for n in neighbours if n in self.network.graph]
+        for n in around:
+            self.network.led[n] = Led.NEIGHBOUR_FAILED
+        if not around:
+            return
+        delivery = yield self.network.flood(around[0])
+        if self.home in delivery.arrival:
+            yield self.env.timeout(delivery.arrival[self.home] - delivery.sent_at)
+        for n in around:
+            if n in self.network.graph and self.network.led[n] is Led.NEIGHBOUR_FAILED \
+                    and not self.network.failed_seen_by(n):
+                self.network.led[n] = Led.INCORPORATED
+        self.log(None, "removal-reported", cell=list(cell), by=[list(n) for n in around])
+
     def _hops(self, cell: Cell) -> int | None:
         if self._hops_cache is None:
             self._hops_cache = self.network.distances_from(self.home)
@@ -958,7 +975,10 @@ class Simulation:
         """The failed block leaves its cell in ``r``'s gripper; the structure and network lose it."""
         self.ledger.remove(r.id, t.block, t.cell)
         self.work.remove(t.cell)
+        neighbours = sorted(self.network.graph.neighbors(t.cell))
         self.network.remove_block(t.cell)
+        if t.seq >= 0:
+            self.env.process(self._report_removal(t.cell, neighbours))
         self._hops_cache = None
         del self.placed_at[t.cell]
         self._attached_on.pop(t.cell, None)
