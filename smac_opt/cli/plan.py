@@ -18,8 +18,8 @@ from .output import (
     MAX_ROBOTS, check_count, check_distinct, check_figure_path, check_file_path, check_number, console, emit_json,
     seed_option,
 )
-from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StructureArg, UpAxisOpt, scaffold_for,
-                        site_for, structure_name)
+from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
+                        scaffold_for, site_for, structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -45,6 +45,7 @@ def plan(
     scaffold: ScaffoldOpt = False,
     scaffold_method: ScaffoldMethodOpt = "milp",
     props: PropsOpt = False,
+    stairs: StairsOpt = False,
 ) -> None:
     """Plan the build: divisions per layer, claims, ferry routes and the ordered tasks.
 
@@ -62,7 +63,7 @@ def plan(
     check_distinct({"--save": save, "--plot": plot})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
-    temporary = scaffold_for(s, name, scaffold_method, props, time_limit) if scaffold else None
+    temporary = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs) if scaffold else None
     site = site_for(s, robots, feeds=feeds, seed=seed, scaffold=temporary)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
                                scaffold=temporary)

@@ -21,8 +21,8 @@ from ..formats import atomic_write, load_structure
 from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
-from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StructureArg, UpAxisOpt, scaffold_for,
-                        site_for, structure_name)
+from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
+                        scaffold_for, site_for, structure_name)
 
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png")
@@ -109,6 +109,7 @@ def simulate_cmd(
     scaffold: ScaffoldOpt = False,
     scaffold_method: ScaffoldMethodOpt = "milp",
     props: PropsOpt = False,
+    stairs: StairsOpt = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary JSON.")] = False,
 ) -> None:
     """Build STRUCTURE in simulation with N robots. Exit 1 if the plan is refused (a block the robot
@@ -122,7 +123,8 @@ def simulate_cmd(
     try:
         s = load_structure(structure, up_axis=up_axis, pitch=pitch)
         name = structure_name(structure)
-        temporary = scaffold_for(s, name, scaffold_method, props) if scaffold else None
+        temporary = scaffold_for(s, name, scaffold_method, props, stairs=stairs,
+                                 geometry=geometry_named(links)) if scaffold else None
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
                                       show_progress=show, feed_interval_s=interval, links=links,

@@ -69,11 +69,18 @@ PropsOpt = Annotated[bool, typer.Option(
     "--props", help="Keep for good the scaffold blocks a floating part hangs on, instead of refusing it.")]
 
 
-def scaffold_for(s: Structure, name: str, method: str, props: bool, time_limit: float = 10.0):
+StairsOpt = Annotated[bool, typer.Option(
+    "--stairs", help="With --scaffold: add stairs so that a robot carrying a block gets up every column.")]
+
+
+def scaffold_for(s: Structure, name: str, method: str, props: bool, time_limit: float = 10.0, *,
+                 stairs: bool = False, geometry=None):
     """`plan_scaffold` with the CLI's defaults (imported late: cvxpy is slow to import)."""
+    from ..navigation.worksite import carry_climb
     from ..planning.scaffold import plan_scaffold
 
-    return plan_scaffold(s, method=method, props=props, time_limit=time_limit, name=name)
+    return plan_scaffold(s, method=method, props=props, time_limit=time_limit, name=name,
+                         stairs=carry_climb(geometry) if stairs else None)
 
 
 def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
@@ -93,6 +100,7 @@ def check(
     scaffold: ScaffoldOpt = False,
     scaffold_method: ScaffoldMethodOpt = "milp",
     props: PropsOpt = False,
+    stairs: StairsOpt = False,
     time_limit: Annotated[float, typer.Option("--time-limit", help="Scaffold MILP time limit (s).")] = 10.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
 ) -> None:
@@ -103,7 +111,7 @@ def check(
     name = structure_name(structure)
     info = structure_summary(name, s)
     if scaffold:
-        sc = scaffold_for(s, name, scaffold_method, props, time_limit)
+        sc = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs)
         info["scaffold"] = sc.to_dict()
     if json_out:
         emit_json(info)

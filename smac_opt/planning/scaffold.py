@@ -26,9 +26,11 @@ Choosing the scaffold:
   parent: the cell below it or an in-layer neighbour, itself occupied; layer
   labels forbid in-layer cycles (Miller-Tucker-Zemlin), so a solution is
   exactly a structure the bottom-up rule accepts. Candidates are the empty
-  cells of the bounding box within `CANDIDATE_REACH` columns of an
-  unsupported cell and not above the highest one. Time-limited; the gap is
-  reported.
+  cells of the bounding box (and one column around it) within
+  `CANDIDATE_REACH` columns of an unsupported cell and not above the highest
+  one, plus the greedy's cells, so the MILP is never worse than the greedy;
+  "optimal" and the gap are among those candidates. Cells shut in on every
+  side a block could be pulled out along are never candidates. Time-limited.
 
 Both results are proven with `supported_mask` on structure + scaffold, and
 the removal order is replayed with a face-connectivity check after every
@@ -56,6 +58,7 @@ from ..errors import InvalidInputError, SolverError, UnachievableStructureError
 from ..lattice import Cell, Structure
 from .achievability import supported_mask, unsupported_cells
 from .milp import solve_milp
+from .stairs import stairs_for
 
 METHODS = ("milp", "greedy", "columns")
 CANDIDATE_REACH = 2
@@ -201,6 +204,15 @@ def monotone_paths(structure: Structure, forbidden: Collection[Cell] = ()
     return dist, prev
 
 
+def _shut_in(structure: Structure) -> set[Cell]:
+    """Empty cells with a block of the structure above and on all four sides: a scaffold block
+    there could never be pulled out."""
+    occupied = set(structure.cells)
+    return {n for c in occupied for d in PULLS
+            if (n := (c[0] - d[0], c[1] - d[1], c[2] - d[2])) not in occupied and n[2] >= 0
+            and all((n[0] + e[0], n[1] + e[1], n[2] + e[2]) in occupied for e in PULLS)}
+
+
 def _under(structure: Structure) -> set[Cell]:
     """Empty cells right under a block of the structure: a scaffold block there could only be
     pulled out sideways."""
@@ -223,7 +235,7 @@ def greedy_scaffold(structure: Structure, pulls: str = "any") -> set[Cell]:
     """The lowest unsupported cell joined by its cheapest monotone path, until none is left."""
     added: set[Cell] = set()
     current = structure
-    forbidden = _under(structure) if pulls == "up" else set()
+    forbidden = _under(structure) if pulls == "up" else _shut_in(structure)
     while bad := unsupported_cells(current):
         dist, prev = monotone_paths(current, forbidden)
         reached = [c for c in bad if c in dist]
@@ -267,9 +279,10 @@ def milp_scaffold(structure: Structure, *, pulls: str = "any", time_limit: float
     occupied = set(structure.cells)
     cols = {(c[0] + dx, c[1] + dy) for c in bad for dx in range(-CANDIDATE_REACH, CANDIDATE_REACH + 1)
             for dy in range(-CANDIDATE_REACH, CANDIDATE_REACH + 1)}
-    forbidden = _under(structure) if pulls == "up" else set()
-    cand = [(x, y, z) for x, y in cols for z in range(top + 1)
-            if (x, y, z) not in occupied and (x, y, z) not in forbidden and _inside((x, y, z), box)]
+    forbidden = _under(structure) if pulls == "up" else _shut_in(structure)
+    cand = {(x, y, z) for x, y in cols for z in range(top + 1)
+            if (x, y, z) not in occupied and (x, y, z) not in forbidden and _inside((x, y, z), box)}
+    cand = sorted(cand | greedy_scaffold(structure, pulls))     # never worse than the greedy
     nodes = list(bad) + cand
     if len(nodes) > max_nodes:
         raise _TooLarge(len(nodes))
@@ -342,12 +355,21 @@ def _all_grounded(cells: set[Cell]) -> bool:
     return bool(_grounded(s.grid, s.origin)[s.grid].all())
 
 
-def props_for(structure: Structure) -> set[Cell]:
-    """Blocks that join each floating part to the rest for good: the cheapest monotone path from
-    the supported blocks to a floating cell, part after part."""
+def props_for(structure: Structure, *, columns: bool = False) -> set[Cell]:
+    """Blocks that join each floating part to the rest for good, part after part: the cheapest
+    monotone path from the supported blocks to a floating cell, or with ``columns`` a column
+    under the part's lowest cell down to the first block or the floor (set down, not sideways)."""
     added: set[Cell] = set()
     current = structure
     while floating := floating_cells(current):
+        if columns:
+            x, y, z = floating[0]
+            occupied = set(current.cells)
+            path = [(x, y, k) for k in range(z - 1, -1, -1)]
+            path = path[:next((i for i, c in enumerate(path) if c in occupied), len(path))]
+            added.update(path)
+            current = current.add(*path)
+            continue
         dist, prev = monotone_paths(current)
         c = min(floating, key=lambda c: (dist.get(c, 1 << 30), c[2], c[1], c[0]))
         path = []
@@ -361,24 +383,30 @@ def props_for(structure: Structure) -> set[Cell]:
 
 
 def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = False, pulls: str = "any",
-                  time_limit: float = 10.0, milp_max_nodes: int = DEFAULT_MILP_MAX_NODES,
-                  name: str = "structure") -> Scaffold:
+                  stairs: int | None = None, time_limit: float = 10.0,
+                  milp_max_nodes: int = DEFAULT_MILP_MAX_NODES, name: str = "structure") -> Scaffold:
     """Choose a scaffold for ``structure`` (empty when it is achievable) and its removal order.
 
     ``method``: ``"milp"`` (fewest blocks, time-limited, greedy above ``milp_max_nodes`` cells),
-    ``"greedy"`` or ``"columns"`` (`column_scaffold`: more blocks, no hanging cell set sideways). ``props``: join floating parts to the rest with blocks that stay (`props_for`)
-    instead of refusing them. ``pulls``: ``"up"`` (default) puts no scaffold under a block of the
-    structure, so every scaffold block comes out upwards, the reverse of an ordinary placement;
-    ``"any"`` also allows sideways pulls (fewer blocks, but the robot must reach a side face)."""
+    ``"greedy"`` or ``"columns"`` (`column_scaffold`: more blocks, no hanging cell set sideways).
+    ``props``: join floating parts to the rest with blocks that stay (`props_for`) instead of
+    refusing them. ``pulls``: ``"any"`` (default) pulls a block up where its top is free, else
+    sideways; ``"up"`` puts no scaffold under a block of the structure, so every scaffold block
+    comes out upwards (more blocks; hanging cells are then set against the scaffold sideways).
+    ``stairs``: the carry climb (blocks; `navigation.worksite.carry_climb`): add stairs so that a
+    robot carrying a block gets up every column (`stairs.stairs_for`), taken out with the rest."""
     if method not in METHODS:
         raise InvalidInputError(f"unknown scaffold method {method!r}; choose one of {', '.join(METHODS)}")
     if pulls not in _PULL_WORDS:
         raise InvalidInputError(f"unknown pulls {pulls!r}; choose one of {', '.join(_PULL_WORDS)}")
+    if method == "columns" and pulls == "up":
+        raise InvalidInputError("columns stand under blocks of the structure: they come out sideways, "
+                                "not with pulls='up'")
     floating = floating_cells(structure)
     if floating and not props:
         raise FloatingStructureError(floating, name)
     t0 = time.perf_counter()
-    kept = props_for(structure) if floating else set()
+    kept = props_for(structure, columns=method == "columns") if floating else set()
     permanent = structure.add(*kept) if kept else structure
     bound = monotone_bound(permanent)
     gap: float | None = None
@@ -396,6 +424,9 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
             cells, status = greedy_scaffold(permanent, pulls), "greedy (too large for the MILP)"
         except SolverError as exc:           # infeasible among its candidates: the greedy looks further
             cells, status = greedy_scaffold(permanent, pulls), f"greedy (MILP: {exc})"
+    if stairs is not None:
+        cells |= stairs_for(permanent.add(*cells) if cells else permanent, climb=stairs)
+        status += " + stairs"
     built = permanent.add(*cells) if cells else permanent
     if unsupported_cells(built):                 # second route: the bottom-up checker itself
         raise ScaffoldError(f"{name}: the {method} scaffold leaves cells unsupported", unsupported_cells(built))

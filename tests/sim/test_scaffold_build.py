@@ -227,3 +227,23 @@ def test_every_block_is_green_at_the_end():
     assert sim.run().success
     leds = {c: sim.network.led[c] for c in structure.cells}
     assert set(leds.values()) == {Led.INCORPORATED}, leds
+
+
+def test_stairs_let_four_robots_build_the_tower_they_could_not():
+    """The built-in 2 x 2 tower, 8 high: no robot can carry a block above layer 3, so the plan is
+    refused; with stairs (temporary flights built with it) it completes and the stairs come out."""
+    from smac_opt import structures
+    from smac_opt.errors import InfeasiblePlanError
+    from smac_opt.navigation.worksite import carry_climb
+
+    tower = structures.tower()
+    with pytest.raises(InfeasiblePlanError):
+        plan_construction(tower, 4, name="tower")
+    scaffold = plan_scaffold(tower, stairs=carry_climb())
+    assert scaffold.status == "achievable + stairs" and len(scaffold.cells) == 14
+    result = simulate(plan_construction(tower, 4, scaffold=scaffold, name="tower"))
+    assert result.success, result.failure
+    assert result.scaffold_placed == result.scaffold_removed == 14
+    assert _final_cells(list(result.events)) == set(tower.cells)
+    report = replay(result.events)
+    assert report.ok, report.violations
