@@ -241,15 +241,20 @@ def greedy_scaffold(structure: Structure, pulls: str = "any") -> set[Cell]:
         reached = [c for c in bad if c in dist]
         if not reached:
             raise ScaffoldError(f"no scaffold {_PULL_WORDS[pulls]} reaches {list(bad[0])}", bad)
-        target = min(reached, key=lambda c: (dist[c], c[2], c[1], c[0]))
-        path, c = [], target
-        while c is not None:
-            if c not in current:
-                path.append(c)
-            c = prev[c]
+        path = _empty_on_path(min(reached, key=lambda c: (dist[c], c[2], c[1], c[0])), prev, current)
         added.update(path)
         current = current.add(*path)
     return added
+
+
+def _empty_on_path(target: Cell, prev: dict[Cell, Cell | None], structure: Structure) -> list[Cell]:
+    """The empty cells on the `monotone_paths` path that ends at ``target``."""
+    path, c = [], target
+    while c is not None:
+        if c not in structure:
+            path.append(c)
+        c = prev[c]
+    return path
 
 
 def column_scaffold(structure: Structure) -> set[Cell]:
@@ -371,12 +376,7 @@ def props_for(structure: Structure, *, columns: bool = False) -> set[Cell]:
             current = current.add(*path)
             continue
         dist, prev = monotone_paths(current)
-        c = min(floating, key=lambda c: (dist.get(c, 1 << 30), c[2], c[1], c[0]))
-        path = []
-        while c is not None:
-            if c not in current:
-                path.append(c)
-            c = prev[c]
+        path = _empty_on_path(min(floating, key=lambda c: (dist.get(c, 1 << 30), c[2], c[1], c[0])), prev, current)
         added.update(path)
         current = current.add(*path)
     return added
