@@ -34,6 +34,11 @@ the block out (the reverse of its placement), carries it to a feed, hands it
 to the operator, and sets a fresh block in its place; until then nothing is
 set against the cell or stood on it. A failed block that has been built
 upon, or a floor block, stays, and messages route around it.
+
+A plan built with a scaffold (`planning.scaffold`) ends with its removals:
+they start once every block is placed, one after the other in the plan's
+order (each was checked to leave everything holding to the floor), and the
+neighbours of a removed block report it to the home block.
 """
 
 from __future__ import annotations
@@ -171,13 +176,12 @@ class Simulation:
         self.filling: set[Cell] = set()           # cells a robot is setting a block into right now
         self.ledger = BlockLedger()
         self.placed_at: dict[Cell, float] = {}
-        scaffold = plan.scaffold.tasks if plan.scaffold else ()
-        self.scaffold = [t.cell for t in scaffold if t.purpose == "remove"]    # in removal order
-        self._removal_before = {t.seq: p.seq for p, t in zip(
-            [t for t in scaffold if t.purpose == "remove"][:-1], [t for t in scaffold if t.purpose == "remove"][1:])}
+        removals = [t for t in plan.scaffold.tasks if t.purpose == "remove"] if plan.scaffold else []
+        self.scaffold = [t.cell for t in removals]                    # in removal order
+        self._removal_before = {b.seq: a.seq for a, b in zip(removals, removals[1:])}
         builds = [t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"]
         self._builds_left = len(builds)
-        self.blueprint = [c for c in builds if c not in set(self.scaffold)]   # what stands at the end
+        self.blueprint = [c for c in builds if c not in set(self.scaffold)] if removals else builds  # at the end
         self.required = len(self.blueprint)
         self.violations: list[str] = []
         self.events: list[dict] = []
@@ -972,7 +976,8 @@ class Simulation:
             self._replace(self._waiting_repairs.popleft())
 
     def _take_out(self, r: Robot, t: Task, data: dict) -> None:
-        """The failed block leaves its cell in ``r``'s gripper; the structure and network lose it."""
+        """The block (a failed one, or scaffold) leaves its cell in ``r``'s gripper; the structure
+        and network lose it."""
         self.ledger.remove(r.id, t.block, t.cell)
         self.work.remove(t.cell)
         neighbours = sorted(self.network.graph.neighbors(t.cell))
