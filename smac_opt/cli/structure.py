@@ -64,7 +64,8 @@ def list_structures(json_out: Annotated[bool, typer.Option("--json", help="Print
 ScaffoldOpt = Annotated[bool, typer.Option(
     "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
 ScaffoldMethodOpt = Annotated[str, typer.Option(
-    "--scaffold-method", help="milp (fewest blocks, HiGHS), greedy, or columns (one under every hanging cell).")]
+    "--scaffold-method", help="milp (fewest blocks, HiGHS), greedy, columns (one under every hanging cell) "
+                              "or falsework (one under every block with nothing below).")]
 PropsOpt = Annotated[bool, typer.Option(
     "--props", help="Keep for good the scaffold blocks a floating part hangs on, instead of refusing it.")]
 

@@ -21,6 +21,8 @@ Choosing the scaffold:
   bottom-up rule's support paths) through empty cells, 0-1 BFS; repeat.
 * ``columns``: a column under every hanging cell, so each is set down on a block
   as usual (the robot sets blocks sideways only where a stance lines up with the face).
+* ``falsework``: a column under every block with nothing below it, overhangs the
+  rule accepts included, so no block is set sideways (as under an arch).
 * ``milp``: fewest scaffold blocks as a support arborescence on HiGHS via
   cvxpy. Every occupied cell that is not already supported takes exactly one
   parent: the cell below it or an in-layer neighbour, itself occupied; layer
@@ -60,7 +62,7 @@ from .achievability import supported_mask, unsupported_cells
 from .milp import solve_milp
 from .stairs import stairs_for
 
-METHODS = ("milp", "greedy", "columns")
+METHODS = ("milp", "greedy", "columns", "falsework")
 CANDIDATE_REACH = 2
 """Columns (Chebyshev) around an unsupported cell where the MILP may put scaffold."""
 DEFAULT_MILP_MAX_NODES = 6_000
@@ -257,18 +259,37 @@ def _empty_on_path(target: Cell, prev: dict[Cell, Cell | None], structure: Struc
     return path
 
 
-def column_scaffold(structure: Structure) -> set[Cell]:
+def column_scaffold(structure: Structure, *, every: bool = False) -> set[Cell]:
     """A column under every unsupported cell that has nothing below it, down to the first block
     or the floor: every hanging cell is then set down on the block under it, as the paper's
-    builder sets blocks, and only the scaffold comes out sideways."""
+    builder sets blocks, and only the scaffold comes out sideways. ``every``: under every block
+    with nothing below it, overhangs the bottom-up rule accepts included (falsework, as under
+    an arch being built), so that no block at all is set sideways."""
     occupied = set(structure.cells)
     added: set[Cell] = set()
-    for x, y, z in unsupported_cells(structure):
+    for x, y, z in structure.cells if every else unsupported_cells(structure):
         k = z - 1
         while k >= 0 and (x, y, k) not in occupied:
             added.add((x, y, k))
             k -= 1
     return added
+
+
+def _falsework(structure: Structure, pulls: str) -> set[Cell]:
+    """`column_scaffold` with ``every``, less the columns the bottom-up rule does not need that
+    could not come out again (in a closed cavity): dropped until the rest can."""
+    needed = column_scaffold(structure)
+    cells = column_scaffold(structure, every=True)
+    while True:
+        try:
+            removal_order(structure, cells, pulls=pulls)
+            return cells
+        except ScaffoldError as exc:
+            stuck = {c[:2] for c in exc.cells}
+            drop = {c for c in cells - needed if c[:2] in stuck}
+            if not drop:
+                raise
+            cells -= drop
 
 
 def milp_scaffold(structure: Structure, *, pulls: str = "any", time_limit: float = 10.0,
@@ -388,7 +409,8 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
     """Choose a scaffold for ``structure`` (empty when it is achievable) and its removal order.
 
     ``method``: ``"milp"`` (fewest blocks, time-limited, greedy above ``milp_max_nodes`` cells),
-    ``"greedy"`` or ``"columns"`` (`column_scaffold`: more blocks, no hanging cell set sideways).
+    ``"greedy"``, ``"columns"`` (`column_scaffold`: more blocks, no hanging cell set sideways) or
+    ``"falsework"`` (a column under every block with nothing below it: no block set sideways).
     ``props``: join floating parts to the rest with blocks that stay (`props_for`) instead of
     refusing them. ``pulls``: ``"any"`` (default) pulls a block up where its top is free, else
     sideways; ``"up"`` puts no scaffold under a block of the structure, so every scaffold block
@@ -399,23 +421,25 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
         raise InvalidInputError(f"unknown scaffold method {method!r}; choose one of {', '.join(METHODS)}")
     if pulls not in _PULL_WORDS:
         raise InvalidInputError(f"unknown pulls {pulls!r}; choose one of {', '.join(_PULL_WORDS)}")
-    if method == "columns" and pulls == "up":
+    if method in ("columns", "falsework") and pulls == "up":
         raise InvalidInputError("columns stand under blocks of the structure: they come out sideways, "
                                 "not with pulls='up'")
     floating = floating_cells(structure)
     if floating and not props:
         raise FloatingStructureError(floating, name)
     t0 = time.perf_counter()
-    kept = props_for(structure, columns=method == "columns") if floating else set()
+    kept = props_for(structure, columns=method in ("columns", "falsework")) if floating else set()
     permanent = structure.add(*kept) if kept else structure
     bound = monotone_bound(permanent)
     gap: float | None = None
-    if bound == 0:
+    if bound == 0 and method != "falsework":
         cells, status = set(), "achievable"
     elif method == "greedy":
         cells, status = greedy_scaffold(permanent, pulls), "greedy"
     elif method == "columns":
-        cells, status = column_scaffold(permanent), "columns"
+        cells, status = column_scaffold(permanent), method
+    elif method == "falsework":
+        cells, status = _falsework(permanent, pulls), method
     else:
         try:
             cells, res = milp_scaffold(permanent, pulls=pulls, time_limit=time_limit, max_nodes=milp_max_nodes)

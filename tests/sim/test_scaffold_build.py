@@ -247,3 +247,24 @@ def test_stairs_let_four_robots_build_the_tower_they_could_not():
     assert _final_cells(list(result.events)) == set(tower.cells)
     report = replay(result.events)
     assert report.ok, report.violations
+
+
+def test_falsework_lets_the_papers_robot_build_the_arch():
+    """The arch's lintel is set sideways, which the paper's links cannot do (refused at plan
+    time); falsework under it (a column under every block with nothing below) makes every
+    placement a set-down, and the falsework comes out sideways afterwards."""
+    from smac_opt import structures
+    from smac_opt.errors import InfeasiblePlanError
+
+    arch = structures.arch()
+    with pytest.raises(InfeasiblePlanError):
+        plan_construction(arch, 2, name="arch")
+    scaffold = plan_scaffold(arch, method="falsework")
+    below = {(x, y, z - 1) for x, y, z in arch.cells if z > 0 and (x, y, z - 1) not in arch}
+    assert set(c[:2] for c in scaffold.cells) == set(c[:2] for c in below)   # the opening, filled
+    assert len(scaffold.cells) == 9
+    result = simulate(plan_construction(arch, 2, scaffold=scaffold, name="arch"))
+    assert result.success, result.failure
+    assert result.scaffold_placed == result.scaffold_removed == 9
+    assert _final_cells(list(result.events)) == set(arch.cells)
+    assert replay(result.events).ok
