@@ -1,13 +1,14 @@
 """Smart scaffolding: how many temporary blocks, how fast, and whether the build then completes (run by hand).
 
-    python benchmarks/scaffold.py [--robots 4] [--simulate] [--only NAME,...] [--time-limit 10]
+    python benchmarks/scaffold.py [--robots 4] [--simulate] [--stairs] [--only NAME,...] [--time-limit 10]
 
 For every structure the bottom-up rule refuses (the SMAC authors' blueprints when
-../shared/blueprints exists, the built-ins, and two synthetic ones) it prints the scaffold of
-both methods: temporary blocks, props (floating parts joined for good), the provable lower
-bound, the MILP's status and gap, and the solve time. ``--simulate`` also plans and simulates
-the build with the MILP scaffold (paper timing, seed 0) and replays the event log: completed,
-refused at plan time (the reason), or FAILED.
+../shared/blueprints exists, the built-ins, and two synthetic ones), and the built-ins the
+paper's robot cannot build without help (arch, bridge, tower), it prints the scaffold of each
+method: temporary blocks, props (floating parts joined for good), the provable lower bound, the
+MILP's status and gap, and the solve time. ``--stairs`` adds stairs for carrying robots.
+``--simulate`` also plans and simulates the build with each method but greedy (paper timing,
+seed 0) and replays the event log: completed, refused at plan time (the reason), or FAILED.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ from smac_opt.formats import load_structure
 from smac_opt.lattice import Structure
 from smac_opt.planning import is_achievable, plan_construction
 from smac_opt.planning.plan import SCAFFOLD_MARGIN
-from smac_opt.planning.scaffold import plan_scaffold
+from smac_opt.navigation.worksite import carry_climb
+from smac_opt.planning.scaffold import METHODS, plan_scaffold
 from smac_opt.sim import replay, simulate
 from smac_opt.site import Site
 
@@ -41,7 +43,7 @@ def refused() -> dict[str, Structure]:
                 out[b["name"]] = s
     for name, b in structures.BUILTINS.items():
         s = b.factory()
-        if not is_achievable(s):
+        if not is_achievable(s) or name in ("arch", "bridge", "tower"):
             out[name] = s
     # a deck two blocks deep hanging under a 3-wide bridge between two towers
     towers = [(x, y, z) for x in (0, 1, 6, 7) for y in range(2) for z in range(4)]
@@ -55,10 +57,11 @@ def refused() -> dict[str, Structure]:
     return out
 
 
-def row(name: str, s: Structure, method: str, time_limit: float) -> dict:
+def row(name: str, s: Structure, method: str, time_limit: float, stairs: bool) -> dict:
     r = {"name": name, "blocks": len(s), "method": method}
     try:
-        sc = plan_scaffold(s, method=method, props=True, time_limit=time_limit, name=name)
+        sc = plan_scaffold(s, method=method, props=True, time_limit=time_limit, name=name,
+                           stairs=carry_climb() if stairs else None)
     except SmacError as exc:
         return {**r, "error": str(exc)}
     return {**r, "temporary": len(sc.cells) - len(sc.props), "props": len(sc.props), "bound": sc.lower_bound,
@@ -86,20 +89,21 @@ def main() -> None:
     ap.add_argument("--simulate", action="store_true")
     ap.add_argument("--only", default="")
     ap.add_argument("--time-limit", type=float, default=10.0)
+    ap.add_argument("--stairs", action="store_true")
     args = ap.parse_args()
     only = set(filter(None, args.only.split(",")))
-    print(f"{'structure':14} {'blocks':>6} {'method':7} {'temp':>4} {'props':>5} {'bound':>5} "
+    print(f"{'structure':14} {'blocks':>6} {'method':9} {'temp':>4} {'props':>5} {'bound':>5} "
           f"{'status':10} {'gap':>5} {'solve s':>8}")
     for name, s in refused().items():
         if only and name not in only:
             continue
-        rows = [row(name, s, m, args.time_limit) for m in ("milp", "greedy", "columns")]
+        rows = [row(name, s, m, args.time_limit, args.stairs) for m in METHODS]
         for r in rows:
             if "error" in r:
-                print(f"{name:14} {r['blocks']:6d} {r['method']:7} refused: {r['error'][:100]}")
+                print(f"{name:14} {r['blocks']:6d} {r['method']:9} refused: {r['error'][:100]}")
                 continue
             gap = "-" if r["gap"] is None else f"{r['gap']:.0%}"
-            print(f"{name:14} {r['blocks']:6d} {r['method']:7} {r['temporary']:4d} {r['props']:5d} {r['bound']:5d} "
+            print(f"{name:14} {r['blocks']:6d} {r['method']:9} {r['temporary']:4d} {r['props']:5d} {r['bound']:5d} "
                   f"{r['status'][:10]:10} {gap:>5} {r['solve_s']:8.3f}")
         for r in rows if args.simulate else ():
             if "scaffold" not in r or r["method"] == "greedy":
