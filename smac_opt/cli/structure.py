@@ -128,9 +128,14 @@ def check(
         if scaffold:
             d = info["scaffold"]
             gap = "" if d["gap"] is None else f", gap {d['gap']:.1%}"
-            console.print(f"scaffold ({d['method']}, {d['status']}{gap}, {d['solve_s']:.2f} s): {d['temporary']} "
+            how = d['method'] if d['status'] == d['method'] else f"{d['method']}, {d['status']}"
+            console.print(f"scaffold ({how}{gap}, {d['solve_s']:.2f} s): {d['temporary']} "
                           f"temporary block(s), {len(d['props'])} prop(s) kept; no scaffold has fewer than "
                           f"{d['lower_bound']} block(s)")
+            temporary = [c for c in d["cells"] if c not in d["props"]]
+            if temporary:
+                console.print(f"temporary blocks: {', '.join(str(c) for c in temporary[:10])}"
+                              + (" ..." if len(temporary) > 10 else ""))
             if d["props"]:
                 console.print(f"props (stay for good, a floating part hangs on them): "
                               f"{', '.join(str(c) for c in d['props'][:10])}")
