@@ -63,7 +63,7 @@ def plan(
     check_distinct({"--save": save, "--plot": plot})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
-    temporary = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs) if scaffold else None
+    temporary = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs) if scaffold or props or stairs else None
     site = site_for(s, robots, feeds=feeds, seed=seed, scaffold=temporary)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
                                scaffold=temporary)

@@ -124,7 +124,7 @@ def simulate_cmd(
         s = load_structure(structure, up_axis=up_axis, pitch=pitch)
         name = structure_name(structure)
         temporary = scaffold_for(s, name, scaffold_method, props, stairs=stairs,
-                                 geometry=geometry_named(links)) if scaffold else None
+                                 geometry=geometry_named(links)) if scaffold or props or stairs else None
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
                                       show_progress=show, feed_interval_s=interval, links=links,

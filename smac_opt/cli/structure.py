@@ -67,11 +67,11 @@ ScaffoldMethodOpt = Annotated[str, typer.Option(
     "--scaffold-method", help="milp (fewest blocks, HiGHS), greedy, columns (one under every hanging cell) "
                               "or falsework (one under every block with nothing below).")]
 PropsOpt = Annotated[bool, typer.Option(
-    "--props", help="Keep for good the scaffold blocks a floating part hangs on, instead of refusing it.")]
+    "--props", help="Scaffold (implies --scaffold), joining floating parts to the rest with blocks that stay.")]
 
 
 StairsOpt = Annotated[bool, typer.Option(
-    "--stairs", help="With --scaffold: add stairs so that a robot carrying a block gets up every column.")]
+    "--stairs", help="Scaffold (implies --scaffold) with stairs, so a robot carrying a block gets up every column.")]
 
 
 def scaffold_for(s: Structure, name: str, method: str, props: bool, time_limit: float = 10.0, *,
@@ -111,7 +111,7 @@ def check(
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
     info = structure_summary(name, s)
-    if scaffold:
+    if scaffold or props or stairs:
         sc = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs)
         info["scaffold"] = sc.to_dict()
     if json_out:
@@ -125,7 +125,7 @@ def check(
             shown = ", ".join(str(c) for c in bad[:10])
             console.print(f"{len(bad)} unsupported cell(s) (upside-down L overhangs): {shown}"
                           + (" ..." if len(bad) > 10 else ""))
-        if scaffold:
+        if "scaffold" in info:
             d = info["scaffold"]
             gap = "" if d["gap"] is None else f", gap {d['gap']:.1%}"
             how = d['method'] if d['status'] == d['method'] else f"{d['method']}, {d['status']}"
@@ -139,7 +139,7 @@ def check(
             if d["props"]:
                 console.print(f"props (stay for good, a floating part hangs on them): "
                               f"{', '.join(str(c) for c in d['props'][:10])}")
-    if not info["achievable"] and not scaffold:
+    if not info["achievable"] and "scaffold" not in info:
         raise typer.Exit(1)
 
 
