@@ -48,6 +48,7 @@ hold it stay for good and are reported as props.
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 from collections.abc import Collection, Iterable
@@ -421,6 +422,8 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
         raise InvalidInputError(f"unknown scaffold method {method!r}; choose one of {', '.join(METHODS)}")
     if pulls not in _PULL_WORDS:
         raise InvalidInputError(f"unknown pulls {pulls!r}; choose one of {', '.join(_PULL_WORDS)}")
+    if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+        raise InvalidInputError(f"scaffold time limit must be a finite number of seconds > 0, got {time_limit!r}")
     if method in ("columns", "falsework") and pulls == "up":
         raise InvalidInputError("columns stand under blocks of the structure: they come out sideways, "
                                 "not with pulls='up'")
