@@ -2,7 +2,7 @@
 
     python benchmarks/scaffold.py [--robots 4] [--simulate] [--stairs] [--only NAME,...] [--time-limit 10]
 
-For every structure the bottom-up rule refuses (the SMAC authors' blueprints when
+For every structure the bottom-up rule refuses (the SMAC authors' blueprints, named smac-*, when
 ../shared/blueprints exists, the built-ins, and two synthetic ones), and the built-ins the
 paper's robot cannot build without help (arch, bridge, tower), it prints the scaffold of each
 method: temporary blocks, props (floating parts joined for good), the provable lower bound, the
@@ -40,7 +40,7 @@ def refused() -> dict[str, Structure]:
         for b in json.loads(manifest.read_text())["blueprints"]:
             s = load_structure(str(BLUEPRINTS / b["file"]), up_axis=b["up_axis"])
             if not is_achievable(s):
-                out[b["name"]] = s
+                out["smac-" + b["name"]] = s
     for name, b in structures.BUILTINS.items():
         s = b.factory()
         if not is_achievable(s) or name in ("arch", "bridge", "tower"):

@@ -19,7 +19,7 @@ from .output import (
     seed_option,
 )
 from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
-                        scaffold_for, site_for, structure_name)
+                        scaffold_for, site_for, structure_name, wants_scaffold)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -43,7 +43,7 @@ def plan(
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Per-layer picture (.png, .pdf, .svg).")] = None,
     save: Annotated[Optional[Path], typer.Option("--save", help="Write the plan JSON to this file.")] = None,
     scaffold: ScaffoldOpt = False,
-    scaffold_method: ScaffoldMethodOpt = "milp",
+    scaffold_method: ScaffoldMethodOpt = None,
     props: PropsOpt = False,
     stairs: StairsOpt = False,
 ) -> None:
@@ -63,7 +63,9 @@ def plan(
     check_distinct({"--save": save, "--plot": plot})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
-    temporary = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs) if scaffold or props or stairs else None
+    temporary = None
+    if wants_scaffold(scaffold, scaffold_method, props, stairs):
+        temporary = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs)
     site = site_for(s, robots, feeds=feeds, seed=seed, scaffold=temporary)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
                                scaffold=temporary)
@@ -84,7 +86,9 @@ def plan(
 
 
 def _print_summary(result) -> None:
-    table = Table(title=f"{result.name}: {result.blocks} blocks, {result.robots} robots, claims by {result.claim_rule}")
+    blocks = f"{result.blocks} blocks" if result.scaffold is None else \
+        f"{result.blocks - len(result.scaffold.cells)} blocks + {len(result.scaffold.cells)} scaffold"
+    table = Table(title=f"{result.name}: {blocks}, {result.robots} robots, claims by {result.claim_rule}")
     for col in ("z", "cells", "div", "method", "status", "gap", "solve s", "rounds",
                 "auction max/sum", "optimal max/sum"):
         table.add_column(col, justify="right")

@@ -22,7 +22,7 @@ from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
 from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
-                        scaffold_for, site_for, structure_name)
+                        scaffold_for, site_for, structure_name, wants_scaffold)
 
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png")
@@ -107,7 +107,7 @@ def simulate_cmd(
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
     scaffold: ScaffoldOpt = False,
-    scaffold_method: ScaffoldMethodOpt = "milp",
+    scaffold_method: ScaffoldMethodOpt = None,
     props: PropsOpt = False,
     stairs: StairsOpt = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary JSON.")] = False,
@@ -123,8 +123,9 @@ def simulate_cmd(
     try:
         s = load_structure(structure, up_axis=up_axis, pitch=pitch)
         name = structure_name(structure)
-        temporary = scaffold_for(s, name, scaffold_method, props, stairs=stairs,
-                                 geometry=geometry_named(links)) if scaffold or props or stairs else None
+        temporary = None
+        if wants_scaffold(scaffold, scaffold_method, props, stairs):
+            temporary = scaffold_for(s, name, scaffold_method, props, stairs=stairs, geometry=geometry_named(links))
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
                                       show_progress=show, feed_interval_s=interval, links=links,

@@ -63,9 +63,9 @@ def list_structures(json_out: Annotated[bool, typer.Option("--json", help="Print
 
 ScaffoldOpt = Annotated[bool, typer.Option(
     "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
-ScaffoldMethodOpt = Annotated[str, typer.Option(
+ScaffoldMethodOpt = Annotated[Optional[str], typer.Option(
     "--scaffold-method", help="milp (fewest blocks, HiGHS), greedy, columns (one under every hanging cell) "
-                              "or falsework (one under every block with nothing below).")]
+                              "or falsework (one under every block with nothing below); implies --scaffold. Default milp.")]
 PropsOpt = Annotated[bool, typer.Option(
     "--props", help="Scaffold (implies --scaffold), joining floating parts to the rest with blocks that stay.")]
 
@@ -74,13 +74,18 @@ StairsOpt = Annotated[bool, typer.Option(
     "--stairs", help="Scaffold (implies --scaffold) with stairs, so a robot carrying a block gets up every column.")]
 
 
-def scaffold_for(s: Structure, name: str, method: str, props: bool, time_limit: float = 10.0, *,
+def wants_scaffold(scaffold: bool, method: str | None, props: bool, stairs: bool) -> bool:
+    """--scaffold, or an option that only makes sense with it."""
+    return scaffold or method is not None or props or stairs
+
+
+def scaffold_for(s: Structure, name: str, method: str | None, props: bool, time_limit: float = 10.0, *,
                  stairs: bool = False, geometry=None):
     """`plan_scaffold` with the CLI's defaults (imported late: cvxpy is slow to import)."""
     from ..navigation.worksite import carry_climb
     from ..planning.scaffold import plan_scaffold
 
-    return plan_scaffold(s, method=method, props=props, time_limit=time_limit, name=name,
+    return plan_scaffold(s, method=method or "milp", props=props, time_limit=time_limit, name=name,
                          stairs=carry_climb(geometry) if stairs else None)
 
 
@@ -99,7 +104,7 @@ def check(
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
     scaffold: ScaffoldOpt = False,
-    scaffold_method: ScaffoldMethodOpt = "milp",
+    scaffold_method: ScaffoldMethodOpt = None,
     props: PropsOpt = False,
     stairs: StairsOpt = False,
     time_limit: Annotated[float, typer.Option("--time-limit", help="Scaffold MILP time limit (s).")] = 10.0,
@@ -111,7 +116,7 @@ def check(
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
     info = structure_summary(name, s)
-    if scaffold or props or stairs:
+    if wants_scaffold(scaffold, scaffold_method, props, stairs):
         sc = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs)
         info["scaffold"] = sc.to_dict()
     if json_out:

@@ -171,7 +171,7 @@ class ScaffoldPlan:
     """The scaffold of a plan: ``cells`` built with the structure and taken out again by
     ``tasks`` (per block: a removal and the hand-over to the operator, after everything is built,
     one block after the other), except the ``props``, which stay; ``solve`` is
-    `planning.scaffold.Scaffold.to_dict`."""
+    `planning.scaffold.Scaffold.to_dict`, its removals pulled the way the plan found the robot can."""
 
     cells: tuple[Cell, ...]
     props: tuple[Cell, ...]
@@ -334,8 +334,11 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
         first = len(builder.tasks)
         for cell, pull in scaffold.removal:
             builder.take_out(cell, pull)
+        tasks = tuple(builder.tasks[first:])
+        pulled = [{"cell": list(t.cell), "pull": [c - a for c, a in zip(t.cell, t.attach.cell)]}
+                  for t in tasks if t.purpose == "remove"]        # the way the robot can, found above
         planned_scaffold = ScaffoldPlan(tuple(c for c in scaffold.cells if c not in scaffold.props), scaffold.props,
-                                        tuple(builder.tasks[first:]), scaffold.to_dict())
+                                        tasks, {**scaffold.to_dict(), "removal": pulled})
         target = scaffold.final(target)
     if builder.state.built != set(target.cells):
         raise RuntimeError("planner bug: the plan does not build the blueprint exactly")

@@ -31,8 +31,9 @@ Choosing the scaffold:
   cells of the bounding box (and one column around it) within
   `CANDIDATE_REACH` columns of an unsupported cell and not above the highest
   one, plus the greedy's cells, so the MILP is never worse than the greedy;
-  "optimal" and the gap are among those candidates. Cells shut in on every
-  side a block could be pulled out along are never candidates. Time-limited.
+  "optimal" and the gap are among those candidates. Cells in a closed cavity,
+  or shut in on every side a block could be pulled out along, are never
+  candidates (nor greedy path cells). Time-limited.
 
 Both results are proven with `supported_mask` on structure + scaffold, and
 the removal order is replayed with a face-connectivity check after every
@@ -85,7 +86,7 @@ class FloatingStructureError(UnachievableStructureError):
         Exception.__init__(
             self, f"{name}: {len(self.cells)} block(s) touch no block that reaches the floor ({shown}"
                   f"{' ...' if len(self.cells) > 3 else ''}); they fall once a scaffold is taken away "
-                  f"(props, --props on the command line, keep the blocks that hold them)")
+                  f"(props, --props, would keep blocks that hold them)")
 
 
 class ScaffoldError(UnachievableStructureError):
@@ -208,12 +209,17 @@ def monotone_paths(structure: Structure, forbidden: Collection[Cell] = ()
 
 
 def _shut_in(structure: Structure) -> set[Cell]:
-    """Empty cells with a block of the structure above and on all four sides: a scaffold block
-    there could never be pulled out."""
+    """Empty cells a scaffold block could never be pulled out of: in a closed cavity of the
+    structure (no way through empty cells to the air around it, `_open_air`), or with a block
+    of the structure above and on all four sides."""
     occupied = set(structure.cells)
-    return {n for c in occupied for d in PULLS
-            if (n := (c[0] - d[0], c[1] - d[1], c[2] - d[2])) not in occupied and n[2] >= 0
-            and all((n[0] + e[0], n[1] + e[1], n[2] + e[2]) in occupied for e in PULLS)}
+    air = _open_air(occupied)
+    (x0, y0, _), (x1, y1, z1) = structure.bounding_box
+    cavity = {c for x in range(x0, x1 + 1) for y in range(y0, y1 + 1) for z in range(z1 + 1)
+              if (c := (x, y, z)) not in occupied and not air(c)}
+    return cavity | {n for c in occupied for d in PULLS
+                     if (n := (c[0] - d[0], c[1] - d[1], c[2] - d[2])) not in occupied and n[2] >= 0
+                     and all((n[0] + e[0], n[1] + e[1], n[2] + e[2]) in occupied for e in PULLS)}
 
 
 def _under(structure: Structure) -> set[Cell]:
@@ -354,15 +360,17 @@ def milp_scaffold(structure: Structure, *, pulls: str = "any", time_limit: float
 def removal_order(structure: Structure, scaffold: Iterable[Cell], *, pulls: str = "any"
                   ) -> tuple[tuple[Cell, Cell], ...]:
     """The order the scaffold comes out (highest first), each with its pull direction (a unit
-    offset into a cell empty at that moment), such that after every removal each block left
-    holds to the floor through shared faces. Raises `ScaffoldError` when some block cannot go."""
+    offset into a cell that is empty at that moment and open to the outside, not a closed
+    cavity), such that after every removal each block left holds to the floor through shared
+    faces. Raises `ScaffoldError` when some block cannot go."""
     left = set(scaffold)
     standing = set(structure.cells) | left
     ways = PULLS if pulls == "any" else PULLS[:1]
     out: list[tuple[Cell, Cell]] = []
     while left:
+        air = _open_air(standing)
         for c in sorted(left, key=lambda c: (-c[2], c[1], c[0])):
-            pull = next((d for d in ways if (c[0] + d[0], c[1] + d[1], c[2] + d[2]) not in standing), None)
+            pull = next((d for d in ways if air((c[0] + d[0], c[1] + d[1], c[2] + d[2]))), None)
             if pull is not None and _all_grounded(standing - {c}):
                 left.discard(c)
                 standing.discard(c)
@@ -370,9 +378,31 @@ def removal_order(structure: Structure, scaffold: Iterable[Cell], *, pulls: str 
                 break
         else:
             first = list(_sorted(left)[0])
-            raise ScaffoldError(f"{len(left)} scaffold block(s) cannot be {_PULL_WORDS[pulls]} without "
-                                f"something falling, first {first}", _sorted(left))
+            raise ScaffoldError(f"{len(left)} scaffold block(s) cannot be {_PULL_WORDS[pulls]} into the open "
+                                f"without something falling, first {first}", _sorted(left))
     return tuple(out)
+
+
+def _open_air(standing: set[Cell]):
+    """A test: is this cell empty and joined through empty cells to the air around ``standing``
+    (anything beyond its bounding box, or above it)?"""
+    s = Structure.from_cells(standing)
+    o = np.asarray(s.origin) - (1, 1, 0)
+    grid = np.zeros(np.asarray(s.grid.shape) + (2, 2, 1), dtype=bool)
+    grid[1:-1, 1:-1, :-1] = s.grid
+    labels, _ = ndimage.label(~grid, structure=_SIX)
+    rim = np.unique(np.concatenate([labels[0].ravel(), labels[-1].ravel(), labels[:, 0].ravel(),
+                                    labels[:, -1].ravel(), labels[:, :, -1].ravel()]))
+    outside = np.isin(labels, rim[rim > 0])
+
+    def air(c: Cell) -> bool:
+        i, j, k = c[0] - o[0], c[1] - o[1], c[2] - o[2]
+        if k < 0:
+            return False
+        if not (0 <= i < grid.shape[0] and 0 <= j < grid.shape[1] and k < grid.shape[2]):
+            return True
+        return bool(outside[i, j, k])
+    return air
 
 
 def _all_grounded(cells: set[Cell]) -> bool:

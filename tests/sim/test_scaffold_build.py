@@ -268,3 +268,23 @@ def test_falsework_lets_the_papers_robot_build_the_arch():
     assert result.scaffold_placed == result.scaffold_removed == 9
     assert _final_cells(list(result.events)) == set(arch.cells)
     assert replay(result.events).ok
+
+
+def test_scaffold_sealed_in_a_closed_box_is_refused():
+    """A block hanging under the lid of a closed box: any scaffold for it would be trapped inside
+    (found by a new user: it used to be accepted, pulled into the cavity)."""
+    from smac_opt.planning.scaffold import ScaffoldError
+
+    walls = [(x, y, z) for x in range(5) for y in range(5) for z in range(4) if x in (0, 4) or y in (0, 4)]
+    lid = [(x, y, 4) for x in range(5) for y in range(5)]
+    for method in ("milp", "greedy", "columns"):
+        with pytest.raises(ScaffoldError):
+            plan_scaffold(Structure.from_cells(walls + lid + [(2, 2, 3)]), method=method)
+
+
+def test_the_plan_reports_the_pulls_its_robots_make(run):
+    _, _, plan, _ = run
+    pulls = [(tuple(r["cell"]), tuple(r["pull"])) for r in plan.scaffold.solve["removal"]]
+    made = [(t.cell, tuple(c - a for c, a in zip(t.cell, t.attach.cell)))
+            for t in plan.scaffold.tasks if t.purpose == "remove"]
+    assert pulls == made
