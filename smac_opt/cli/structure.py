@@ -134,15 +134,15 @@ def check(
             d = info["scaffold"]
             gap = "" if d["gap"] is None else f", gap {d['gap']:.1%}"
             how = d['method'] if d['status'] == d['method'] else f"{d['method']}, {d['status']}"
+            bound = f"; no scaffold has fewer than {d['lower_bound']} block(s)" if d["lower_bound"] else ""
             console.print(f"scaffold ({how}{gap}, {d['solve_s']:.2f} s): {d['temporary']} "
-                          f"temporary block(s), {len(d['props'])} prop(s) kept; no scaffold has fewer than "
-                          f"{d['lower_bound']} block(s)")
+                          f"temporary block(s), {len(d['props'])} prop(s) kept{bound}")
             temporary = [c for c in d["cells"] if c not in d["props"]]
             if temporary:
                 console.print(f"temporary blocks: {', '.join(str(c) for c in temporary[:10])}"
                               + (" ..." if len(temporary) > 10 else ""))
             if d["props"]:
-                console.print(f"props (stay for good, a floating part hangs on them): "
+                console.print(f"props (stay for good: they join a floating part to the rest): "
                               f"{', '.join(str(c) for c in d['props'][:10])}")
     if not info["achievable"] and "scaffold" not in info:
         raise typer.Exit(1)
