@@ -89,6 +89,11 @@ def offset(cell: Cell, direction: Direction) -> Cell:
     return (cell[0] + dx, cell[1] + dy, cell[2] + dz)
 
 
+def manhattan(a: Cell, b: Cell) -> int:
+    """Lattice (L1) distance between two cells, in cells."""
+    return abs(a[0] - b[0]) + abs(a[1] - b[1]) + abs(a[2] - b[2])
+
+
 @dataclass(frozen=True, order=True)
 class Face:
     """One face of a block: the cell it belongs to and its outward direction."""

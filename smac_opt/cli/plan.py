@@ -19,7 +19,7 @@ from .output import (
     seed_option,
 )
 from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
-                        scaffold_for, site_for, structure_name, wants_scaffold)
+                        scaffold_for, site_for, structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -63,9 +63,8 @@ def plan(
     check_distinct({"--save": save, "--plot": plot})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
-    temporary = None
-    if wants_scaffold(scaffold, scaffold_method, props, stairs):
-        temporary = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs)
+    temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
+                             time_limit=time_limit)
     site = site_for(s, robots, feeds=feeds, seed=seed, scaffold=temporary)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
                                scaffold=temporary)

@@ -22,7 +22,7 @@ from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
 from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
-                        scaffold_for, site_for, structure_name, wants_scaffold)
+                        scaffold_for, site_for, structure_name)
 
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png")
@@ -123,9 +123,8 @@ def simulate_cmd(
     try:
         s = load_structure(structure, up_axis=up_axis, pitch=pitch)
         name = structure_name(structure)
-        temporary = None
-        if wants_scaffold(scaffold, scaffold_method, props, stairs):
-            temporary = scaffold_for(s, name, scaffold_method, props, stairs=stairs, geometry=geometry_named(links))
+        temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
+                                 geometry=geometry_named(links))
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
                                       show_progress=show, feed_interval_s=interval, links=links,

@@ -65,7 +65,8 @@ ScaffoldOpt = Annotated[bool, typer.Option(
     "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
 ScaffoldMethodOpt = Annotated[Optional[str], typer.Option(
     "--scaffold-method", help="milp (fewest blocks, HiGHS), greedy, columns (one under every hanging cell) "
-                              "or falsework (one under every block with nothing below); implies --scaffold. Default milp.")]
+                              "or falsework (one under every block with nothing below); implies --scaffold. "
+                              "Default milp.")]
 PropsOpt = Annotated[bool, typer.Option(
     "--props", help="Scaffold (implies --scaffold), joining floating parts to the rest with blocks that stay.")]
 
@@ -74,17 +75,15 @@ StairsOpt = Annotated[bool, typer.Option(
     "--stairs", help="Scaffold (implies --scaffold) with stairs, so a robot carrying a block gets up every column.")]
 
 
-def wants_scaffold(scaffold: bool, method: str | None, props: bool, stairs: bool) -> bool:
-    """--scaffold, or an option that only makes sense with it."""
-    return scaffold or method is not None or props or stairs
-
-
-def scaffold_for(s: Structure, name: str, method: str | None, props: bool, time_limit: float = 10.0, *,
-                 stairs: bool = False, geometry=None):
-    """`plan_scaffold` with the CLI's defaults (imported late: cvxpy is slow to import)."""
+def scaffold_for(s: Structure, name: str, *, scaffold: bool, method: str | None, props: bool, stairs: bool,
+                 time_limit: float = 10.0, geometry=None):
+    """`plan_scaffold` with the CLI's defaults, or None when neither --scaffold nor an option that
+    implies it was given (imported late: cvxpy is slow to import)."""
     from ..navigation.worksite import carry_climb
     from ..planning.scaffold import plan_scaffold
 
+    if not (scaffold or method is not None or props or stairs):
+        return None
     return plan_scaffold(s, method=method or "milp", props=props, time_limit=time_limit, name=name,
                          stairs=carry_climb(geometry) if stairs else None)
 
@@ -116,8 +115,9 @@ def check(
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
     info = structure_summary(name, s)
-    if wants_scaffold(scaffold, scaffold_method, props, stairs):
-        sc = scaffold_for(s, name, scaffold_method, props, time_limit, stairs=stairs)
+    sc = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
+                      time_limit=time_limit)
+    if sc is not None:
         info["scaffold"] = sc.to_dict()
     if json_out:
         emit_json(info)

@@ -28,7 +28,7 @@ from collections.abc import Collection, Iterable, Mapping, Sequence
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, NoPathError
 from ..kinematics.docking import Foot, direction_of
-from ..lattice import Cell, Face
+from ..lattice import Cell, Face, manhattan
 from ..navigation.navigator import Navigation
 from ..navigation.worksite import Worksite, top_face
 from ..site import Column, Site
@@ -278,7 +278,7 @@ class TaskBuilder:
         self.layer = cell[2]
         block = next(t.block for t in reversed(self.tasks) if t.kind == "place" and t.cell == cell)
         col = (cell[0], cell[1])
-        robot = min(self.state.stance, key=lambda r: (_distance(self.state.stance[r].cell, cell), r))
+        robot = min(self.state.stance, key=lambda r: (manhattan(self.state.stance[r].cell, cell), r))
         if self.state.height(col) == cell[2] + 1:
             self._clear_column(col)
         reasons: Counter = Counter()
@@ -298,7 +298,7 @@ class TaskBuilder:
         self.state.remove(cell)
         self.work.remove(cell)
         self.holding[robot] = block
-        feed = min(self.site.feeds, key=lambda f: (abs(f[0] - cell[0]) + abs(f[1] - cell[1]), f))
+        feed = min(self.site.feeds, key=lambda f: (manhattan((*f, 0), (*cell[:2], 0)), f))
         at = (feed[0], feed[1], self.state.height(feed))
         drop = top_face((at[0], at[1], at[2] - 1))
         found = self._reach(robot, self._ranked(robot, at), drop, True, reasons)
@@ -360,10 +360,6 @@ class TaskBuilder:
             if self._hand_over(carrier, staffed[s], route[pos[s] - 1], s, block, ferry):
                 carrier = staffed[s]
         self.place(carrier, target, "build", block)
-
-
-def _distance(a: Cell, b: Cell) -> int:
-    return sum(abs(u - v) for u, v in zip(a, b))
 
 
 def _spanned(a: Cell, b: Cell) -> Iterable[Column]:

@@ -108,8 +108,8 @@ class Scaffold:
     ``cells``: the scaffold, bottom-up (z, y, x); ``removal``: the order they come out, each with
     the direction it is pulled (a unit offset); ``props``: scaffold cells that stay for good
     (they hold a floating part; only with ``props=True``). ``lower_bound``: blocks no scaffold
-    can do without (`monotone_bound`, or the MILP's dual bound when higher); ``gap``: relative
-    gap of the MILP (0 proven optimal, None for greedy)."""
+    can do without (`monotone_bound`); ``gap``: relative gap of the MILP among its candidates
+    (0 proven optimal, None for the other methods)."""
 
     cells: tuple[Cell, ...]
     removal: tuple[tuple[Cell, Cell], ...]
@@ -273,13 +273,19 @@ def column_scaffold(structure: Structure, *, every: bool = False) -> set[Cell]:
     with nothing below it, overhangs the bottom-up rule accepts included (falsework, as under
     an arch being built), so that no block at all is set sideways."""
     occupied = set(structure.cells)
-    added: set[Cell] = set()
-    for x, y, z in structure.cells if every else unsupported_cells(structure):
-        k = z - 1
-        while k >= 0 and (x, y, k) not in occupied:
-            added.add((x, y, k))
-            k -= 1
-    return added
+    return {c for cell in (structure.cells if every else unsupported_cells(structure))
+            for c in _column_under(cell, occupied)}
+
+
+def _column_under(cell: Cell, occupied: Collection[Cell]) -> list[Cell]:
+    """The empty cells under ``cell``, down to the first block or the floor."""
+    x, y, z = cell
+    out = []
+    for k in range(z - 1, -1, -1):
+        if (x, y, k) in occupied:
+            break
+        out.append((x, y, k))
+    return out
 
 
 def _falsework(structure: Structure, pulls: str) -> set[Cell]:
@@ -420,15 +426,11 @@ def props_for(structure: Structure, *, columns: bool = False) -> set[Cell]:
     current = structure
     while floating := floating_cells(current):
         if columns:
-            x, y, z = floating[0]
-            occupied = set(current.cells)
-            path = [(x, y, k) for k in range(z - 1, -1, -1)]
-            path = path[:next((i for i, c in enumerate(path) if c in occupied), len(path))]
-            added.update(path)
-            current = current.add(*path)
-            continue
-        dist, prev = monotone_paths(current)
-        path = _empty_on_path(min(floating, key=lambda c: (dist.get(c, 1 << 30), c[2], c[1], c[0])), prev, current)
+            path = _column_under(floating[0], set(current.cells))
+        else:
+            dist, prev = monotone_paths(current)
+            path = _empty_on_path(min(floating, key=lambda c: (dist.get(c, 1 << 30), c[2], c[1], c[0])), prev,
+                                  current)
         added.update(path)
         current = current.add(*path)
     return added

@@ -36,30 +36,23 @@ MAX_FLIGHT = 40
 _DIRS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 
 
-def column_tops(cells) -> dict[Column, int]:
-    """Each occupied column's top plane: its highest block's z + 1."""
-    tops: dict[Column, int] = {}
-    for x, y, z in cells:
-        tops[(x, y)] = max(tops.get((x, y), 0), z + 1)
-    return tops
-
-
 def stairs_for(structure: Structure, climb: int = 3, step: int = 3, reach: int = 2) -> set[Cell]:
     """Stairs (cells) after which every block of ``structure`` is served when its layer is built:
     some column within ``reach`` columns (Chebyshev) of it stands at least at the layer's plane
     and is reached by a robot carrying a block over the columns as they stand then (every column
     cut at that layer), or a served block of the same layer is within ``reach`` (robots stand on
-    a layer's blocks to set the next ones, paper §IV-A). Flights start beside the column of the lowest block not served. Raises
-    `InvalidInputError` for a ``step`` outside 1..``climb``, and `StairsError` when no straight
-    flight serves a block."""
+    a layer's blocks to set the next ones, paper §IV-A). Flights start beside the column of the
+    lowest block not served. Raises `InvalidInputError` for a ``step`` outside 1..``climb``, and
+    `StairsError` when no straight flight serves a block."""
     if not 1 <= step <= climb:
         raise InvalidInputError(f"stairs step must be 1..{climb} (the carry climb), got {step}")
     cells = set(structure.cells)
     added: set[Cell] = set()
     window = _Window(structure, step)
     while stuck := window.unserved(cells, climb, reach):
-        tops = column_tops(cells)
-        near = window.reached(window.tops(cells), climb)
+        grid = window.tops(cells)
+        near = window.reached(grid, climb)
+        tops = {(int(i) + window.x0, int(j) + window.y0): int(grid[i, j]) for i, j in np.argwhere(grid)}
         flight = next((f for c in stuck if (f := _cheapest_flight(c, tops, near, climb, step)) is not None), None)
         if flight is None:
             raise StairsError(f"no straight flight of stairs serves column {list(stuck[0])} "
@@ -104,7 +97,8 @@ class _Window:
         """Bool grid: columns joined to the window's rim by moves of at most ``climb``."""
         idx = np.arange(tops.size).reshape(tops.shape)
         rows, cols = [], []
-        for a, b, ta, tb in ((idx[:-1], idx[1:], tops[:-1], tops[1:]), (idx[:, :-1], idx[:, 1:], tops[:, :-1], tops[:, 1:])):
+        for a, b, ta, tb in ((idx[:-1], idx[1:], tops[:-1], tops[1:]),
+                             (idx[:, :-1], idx[:, 1:], tops[:, :-1], tops[:, 1:])):
             keep = np.abs(ta - tb) <= climb
             rows.append(a[keep])
             cols.append(b[keep])

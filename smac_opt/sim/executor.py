@@ -56,7 +56,7 @@ import simpy
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
-from ..lattice import DIRECTIONS, Cell, Direction, Face, offset
+from ..lattice import DIRECTIONS, Cell, Direction, Face, manhattan, offset
 from ..navigation.worksite import Worksite, top_face
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
@@ -921,7 +921,7 @@ class Simulation:
             return
         self._repairing = cell
         placement, dead, fresh = self._placement[cell], self.ledger.placed[cell], self._next_block
-        feed = min(self._fed_by.values(), key=lambda f: (_manhattan(f.cell, cell), f.seq))
+        feed = min(self._fed_by.values(), key=lambda f: (manhattan(f.cell, cell), f.seq))
         self._next_block += 1
         seq, self._repair_seq = self._repair_seq, self._repair_seq + 4
         make = lambda k, kind, purpose, stance, at, attach, block: Task(   # noqa: E731
@@ -966,7 +966,7 @@ class Simulation:
         """Other robots' feet on the block at ``cell`` (maybe none, when a block is being set next
         to it), or None when nothing keeps it from being taken out."""
         feet = [f for f in (Face(cell, d) for d in DIRECTIONS) if self.docked.get(f, r.id) != r.id]
-        near = any(_manhattan(c, cell) == 1 for c in self.filling)
+        near = any(manhattan(c, cell) == 1 for c in self.filling)
         return feet if feet or near else None
 
     def _next_repair(self) -> None:
@@ -1067,10 +1067,6 @@ def _earlier_on_same_cells(tasks: list[Task]) -> dict[int, tuple[int, ...]]:
         for cell in cells:
             last[cell][t.robot] = t.seq
     return out
-
-
-def _manhattan(a: Cell, b: Cell) -> int:
-    return sum(abs(u - v) for u, v in zip(a, b))
 
 
 def _jsonable(value):
