@@ -13,6 +13,21 @@ from smac_opt.cli import app
 from smac_opt.design import InchwormGeometry
 
 runner = CliRunner()
+ENGAGE_S, DISENGAGE_S = 20.0, 10.0
+"""Paper §V-B: about 20 s to engage the gripper and 10 s to disengage it, per step."""
+
+
+def recount_seconds(rep, engage, disengage):
+    """Total time from the JSON's own steps: each step's motion (last minus first sample time), one
+    engage, and one disengage when the moving foot stood on a face (foot 1 starts on --from, foot 2
+    free), tracked from the step list alone."""
+    where = {1: rep["start"], 2: None}
+    total = 0.0
+    for s in rep["steps"]:
+        assert where[s["base_foot"]] == s["anchor"] and where[3 - s["base_foot"]] == s["from"]
+        total += s["t_s"][-1] - s["t_s"][0] + engage + (disengage if s["from"] is not None else 0.0)
+        where[3 - s["base_foot"]] = s["to"]
+    return total
 
 
 def run(*args):
@@ -26,7 +41,8 @@ def test_navigate_json_trajectories_and_plot(tmp_path):
     rep = json.loads(r.stdout)
     assert rep["inching"] == len(rep["steps"]) == 5
     # five engages; four disengages: the first step swings the free foot, docked nowhere
-    assert rep["total_time_s"] == pytest.approx(rep["motion_time_s"] + 5 * 20 + 4 * 10)
+    assert rep["steps"][0]["from"] is None and all(s["from"] for s in rep["steps"][1:])
+    assert rep["total_time_s"] == pytest.approx(recount_seconds(rep, ENGAGE_S, DISENGAGE_S), rel=1e-12)
     assert {"ompl_calls", "step_cache_hits", "motion_cache_hits", "wall_s"} <= set(rep["planner"])
     assert rep["motor"]["within_rating"] is True
     traj = json.loads(out.read_text())["steps"]
@@ -49,10 +65,12 @@ def test_json_has_each_steps_joint_configurations_as_out_writes_them(tmp_path):
 
 
 def test_engage_times_are_configurable():
-    r = run("navigate", "plane", "--from", "0,0,0,+z", "--to", "2,0,0,+z", "--engage", "5s", "--disengage", "0",
-            "--json")
+    r = run("navigate", "plane", "--from", "0,0,0,+z", "--to", "4,0,0,+z", "--engage", "5s", "--disengage",
+            "0.5min", "--json")
     rep = json.loads(r.stdout)
-    assert rep["total_time_s"] == rep["motion_time_s"] + rep["inching"] * 5
+    assert rep["engage_s"] == 5.0 and rep["disengage_s"] == 30.0        # units parsed: 0.5 min = 30 s
+    assert rep["inching"] >= 2                                          # so a docked foot disengages
+    assert rep["total_time_s"] == pytest.approx(recount_seconds(rep, 5.0, 30.0), rel=1e-12)
 
 
 def test_bad_faces_exit_2_and_no_path_exits_1(tmp_path):

@@ -26,7 +26,8 @@ from smac_opt.kinematics import Dock
 from smac_opt.kinematics.docking import Carry
 from smac_opt.kinematics.ik import solve_ik_docks
 from smac_opt.lattice import Direction, Face, Structure
-from smac_opt.planning import ConstructionPlan, Site, is_achievable, plan_construction
+from smac_opt.planning import (ConstructionPlan, Site, is_achievable, make_divisions, placement_reach,
+                               plan_construction)
 
 
 def ik_reaches(geometry: InchwormGeometry, stance: Face, grip: Face) -> bool:
@@ -137,8 +138,14 @@ def test_pyramid_plan_with_the_paper_numbers():
     s = structures.pyramid()
     plan = plan_construction(s, 4, name="pyramid")
     assert plan.blocks == 316 and len(plan.layers) == 5
-    assert [len(layer.divisions) for layer in plan.layers] == [4, 4, 4, 3, 1]      # MILP optima
+    counts = [len(layer.divisions) for layer in plan.layers]
+    assert counts == [4, 4, 4, 3, 1]                                               # MILP optima
     assert all(layer.solve.method == "milp" and layer.solve.status == "optimal" for layer in plan.layers)
+    # 29 = cells within 3.012 of a centre; the 10 x 10 layers meet the capacity bound ceil(100 / 29) = 4,
+    # so there the optimum holds without the MILP; no layer is below its bound
+    assert plan.max_division_size == disk_cells(plan.reach_radius) == 29
+    bounds = [math.ceil(len(s.layer(z)) / 29) for z in range(5)]
+    assert all(k >= b for k, b in zip(counts, bounds)) and counts[:2] == bounds[:2]
     assert [len(layer.rounds) for layer in plan.layers] == [1, 1, 1, 1, 1]
     counts = replay(plan, s)
     assert counts[("place", "build")] == 316 and counts[("pick", "feed")] == 316
@@ -184,14 +191,34 @@ def test_even_the_smac_code_robot_cannot_carry_a_block_up_a_sheer_tower():
     assert refused.value.cells[0][2] in (6, 7)
 
 
+def disk_cells(radius: float) -> int:
+    """Lattice cells within ``radius`` (cells) of a centre cell, counted directly (Gauss circle)."""
+    r = int(radius) + 1
+    return sum(1 for dx in range(-r, r + 1) for dy in range(-r, r + 1) if dx * dx + dy * dy <= radius ** 2 + 1e-9)
+
+
 def test_longer_links_give_fewer_divisions():
-    """B = C = 2.143 L (the SMAC authors' code): reach 4.29 cells, 61-cell divisions, and the four
-    nearest neighbours of a centre are too close to fold onto (placed from another block)."""
+    """B = C = 2.143 L (the SMAC authors' code): reach B + C = 4.286 cells, 61-cell divisions, and the
+    four nearest neighbours of a centre are too close to fold onto (placed from another block).
+    Fewer divisions than the paper's links can have at all: each layer needs at least its MILP
+    optimum (proven, gap 0; the MILP equals brute force on tiny layers in test_divisions.py), and
+    the paper robot's optima sum to more than this plan's count."""
     s = structures.pyramid()
-    plan = plan_construction(s, 3, geometry=InchwormGeometry.smac_code(), divisions="graph")
-    assert plan.max_division_size == 61 and plan.reach_radius == pytest.approx(4.286)
-    assert sum(len(layer.divisions) for layer in plan.layers) == 13                   # 16 with the paper's links
-    replay(plan, s, InchwormGeometry.smac_code())
+    g = InchwormGeometry.smac_code()
+    plan = plan_construction(s, 3, geometry=g, divisions="graph")
+    assert plan.reach_radius == pytest.approx(2 * 2.143, abs=1e-3)                    # (B + C) / L
+    assert plan.max_division_size == disk_cells(plan.reach_radius) == 61
+    counts = [len(layer.divisions) for layer in plan.layers]
+    sizes = [len(s.layer(z)) for z in range(len(plan.layers))]
+    longer, paper = placement_reach(g), placement_reach()
+    optimum = [make_divisions(s.layer(z), longer, method="milp").solve for z in range(len(plan.layers))]
+    paper_optimum = [make_divisions(s.layer(z), paper, method="milp").solve for z in range(len(plan.layers))]
+    assert all(o.status == "optimal" and o.gap == pytest.approx(0.0, abs=1e-9) for o in optimum + paper_optimum)
+    for n, k, best in zip(sizes, counts, optimum):
+        assert k >= best.count >= math.ceil(n / 61)       # no partition beats the optimum or the capacity
+        assert k <= best.count + 1                        # the graph method: within one of it on every layer
+    assert sum(counts) < sum(o.count for o in paper_optimum)
+    replay(plan, s, g)
     check_structure_of_plan(plan)
 
 

@@ -27,7 +27,8 @@ def test_capacity_follows_the_links_not_a_constant():
     long = placement_reach(InchwormGeometry.smac_code())               # B = C = 2.143 L: radius 4.286
     assert division_capacity(InchwormGeometry.smac_code()) == long.capacity == 61
     assert long.min_radius == pytest.approx(1.109, abs=1e-3)           # too long to fold onto a neighbour
-    assert long.fixed_base == 57 and not long.reaches(1) and long.reaches(2)
+    # all but the four neighbours at distance 1, nearer than the 1.109 fold limit
+    assert long.fixed_base == long.capacity - 4 and not long.reaches(1) and long.reaches(2)
     g = InchwormGeometry.paper()
     shorter = g.with_links(b=0.5 * g.block_side, c=0.5 * g.block_side)  # B + C = 1 L: the 4 neighbours
     assert placement_reach(shorter).capacity == 5
@@ -41,7 +42,7 @@ def test_offsets_are_symmetric_and_sorted_by_distance():
     assert all((-dx, dy) in offs and (dy, dx) in offs for dx, dy in offs)
     d = [math.hypot(*o) for o in r.offsets]
     assert d == sorted(d)
-    assert r.capacity == 21
+    assert r.capacity == sum(1 for dx in range(-2, 3) for dy in range(-2, 3) if dx * dx + dy * dy <= 6.25) == 21
 
 
 @pytest.mark.parametrize("radius, low", [(0.5, 0.0), (float("nan"), 0.0), (float("inf"), 0.0), (2.0, 2.0),
