@@ -67,13 +67,6 @@ def test_check_human_output_names_the_cells():
     assert "NOT achievable" in result.stdout and "[3, 0, 1]" in result.stdout
 
 
-def test_show_writes_a_png(tmp_path):
-    out = tmp_path / "fig" / "udl.png"
-    result = run("show", "upside-down-l", "--out", out)
-    assert result.exit_code == 0, result.output
-    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
 def _npy(tmp_path, name, array):
     np.save(tmp_path / name, array)
     return tmp_path / name

@@ -502,8 +502,6 @@ def _label_ink(fig, ax, centres, box: int = 12) -> list[int]:
             for c, r in centres]
 
 
-@pytest.mark.xfail(strict=True, reason="library: plot_navigation writes each footstep number at its face centre, "
-                                       "where the robot's ankle link and foot ring are drawn over it")
 def test_navigation_footstep_numbers_can_be_read(paper, bar_walk):
     bar, nav = bar_walk
     centres = [np.array(f.cell) + [0.5, 0.5, 1.0] for f in nav.path.faces]
@@ -603,16 +601,11 @@ def test_run_study_robot_and_navigation_axes_carry_units(paper, plan_and_run, ba
         assert labels and all(map(_has_unit, labels)), labels
 
 
-@pytest.mark.xfail(strict=True, reason="library: plot_structure labels its axes 'x', 'y', 'z': the picture "
-                                       "does not say they are in block sides (its docstring does; plot_robot "
-                                       "writes 'x [L]')")
 def test_structure_axes_carry_units():
     labels = _labels(plot_structure(structures.plane(2, 2)))
     assert labels and all(map(_has_unit, labels)), labels
 
 
-@pytest.mark.xfail(strict=True, reason="library: plot_plan's panels have no axis labels; their ticks are lattice "
-                                       "cells (the docstring says so) but the picture does not")
 def test_plan_axes_carry_units(plan_and_run):
     labels = _labels(plot_plan(plan_and_run[0]))
     assert labels and all(map(_has_unit, labels)), labels

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..kinematics import Dock
 from ..lattice import Structure
-from .robot import plot_robot
+from .robot import _ON_TOP, plot_robot
 from .structure import plot_structure
 
 
@@ -22,8 +22,9 @@ def plot_navigation(structure: Structure, navigation, geometry, *, title: str | 
     path = navigation.path
     centres = np.array([f.centre(L) for f in path.faces]) / L
     ax.plot(*centres.T, "--", color="#2a6f97", lw=1.5, zorder=10**6)
-    for k, c in enumerate(centres):
-        ax.text(*c, str(k), color="#2a6f97", fontsize=8, zorder=10**6)
+    for k, c in enumerate(centres):  # over the robot, on a white box: a foot stands on every number
+        ax.text(*c, str(k), color="#2a6f97", fontsize=8, fontweight="bold", zorder=_ON_TOP + 2, ha="center",
+                va="center", bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85})
     for step in path.steps:
         plot_robot(geometry, step.q_engaged, Dock(step.anchor, 0), base_foot=step.base_foot,
                    carrying=step.carrying, ax=ax)
@@ -35,5 +36,6 @@ def plot_navigation(structure: Structure, navigation, geometry, *, title: str | 
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(0, hi[2])
     ax.set_box_aspect(hi - [lo[0], lo[1], 0])
-    ax.set_title(title or f"{path.start} -> {path.goal}: {path.inching} steps, {navigation.total_time_s:.0f} s")
+    ax.set_title(title or f"{path.start} -> {path.goal}: {path.inching} step{'s' * (path.inching != 1)}, "
+                                f"{navigation.total_time_s:.0f} s")
     return ax.figure

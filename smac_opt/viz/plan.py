@@ -85,6 +85,8 @@ def plot_plan(plan, *, layers: Sequence[int] | None = None, title: str | None = 
         ax.set_title(f"z = {layer.z}: {len(layer.divisions)} div, {len(layer.rounds)} rounds "
                      f"({layer.solve.method})", fontsize=7)
         ax.tick_params(labelsize=6)
+        ax.set_xlabel("x [cells]", fontsize=6)
+        ax.set_ylabel("y [cells]", fontsize=6)
     fig.suptitle(title or f"{plan.name}: {plan.blocks} blocks, {plan.robots} robots, "
                  f"claims by {plan.claim_rule}", fontsize=9)
     fig.tight_layout()

@@ -37,9 +37,9 @@ def plot_structure(structure: Structure, *, highlight: Iterable[Cell] = (), titl
     ax.set_box_aspect(grid.shape)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_zlabel("z")
+    ax.set_xlabel("x [L]")
+    ax.set_ylabel("y [L]")
+    ax.set_zlabel("z [L]")
     if title:
         ax.set_title(title)
     return fig
