@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import re
 import shlex
 import subprocess
@@ -27,11 +28,37 @@ def test_readme_library_example(tmp_path, monkeypatch):
     assert (len(namespace["pyramid"]), namespace["pyramid"].dims) == (316, (10, 10, 5))
     assert namespace["arch"] == namespace["structures"].arch()       # the file round trip
     climb, run = namespace["climb"], namespace["run"]
-    assert namespace["motor"].name == "JX PDI-HV5932MG"
+    assert namespace["motor"].name == "JX PDI-HV5932MG"      # the paper's servo (§III-B)
     assert climb.path.inching == 4
-    # the numbers the README states
-    assert (run.success, run.blocks_placed, round(run.makespan_s / 3600, 1)) == (True, 316, 25.0)
-    assert namespace["replay"](run.events).ok
+    # every value the README states in a comment (`expression   # value`) is what the expression
+    # gives on a fresh run, so the README cannot drift from the code (its 25.0 h makespan included)
+    stated = _stated_values(_block("Library", "python"))
+    assert "round(run.makespan_s / 3600, 1)" in " ".join(stated) and "replay(run.events).ok" in stated
+    for expression, value in stated.items():
+        assert eval(expression, namespace) == value, expression
+    # and that makespan is one no schedule could beat: all 316 blocks picked and placed once at
+    # 20 + 10 s each (paper §V-B), shared by the 4 robots; and the busiest robot's logged actions
+    actions = ("step", "step-failed", "lifted", "picked", "placed", "handed-off")
+    busiest = max(sum(e["t"] - e["start"] for e in run.events if e["robot"] == k and e["event"] in actions)
+                  for k in range(4))
+    assert run.makespan_s >= max(316 * 2 * (20.0 + 10.0) / 4, busiest)
+
+
+def _stated_values(code: str) -> dict:
+    """``{expression: value}`` for each line ``expression  # value`` (or ``# value: words``) whose
+    comment starts with a Python literal."""
+    stated = {}
+    for line in code.splitlines():
+        expression, sep, comment = line.partition("  # ")
+        if not sep:
+            continue
+        try:
+            ast.parse(expression.strip(), mode="eval")
+            value = ast.literal_eval(comment.split(":")[0].strip())
+        except (SyntaxError, ValueError):
+            continue
+        stated[expression.strip()] = value
+    return stated
 
 
 TOUR = [shlex.split(line, comments=True) for line in _block("CLI tour", "bash").splitlines()]

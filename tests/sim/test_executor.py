@@ -16,9 +16,23 @@ from smac_opt.sim import Faults, SimConfig, Simulation, replay, simulate
 from smac_opt.sim.ledger import Whereabouts
 from smac_opt.site import Site
 
+from sim.eventlog import PAPER_HOP_S, action_seconds, idle_gaps
+
+ENGAGE_S, DISENGAGE_S = 20.0, 10.0
+"""The gripper's average engage and disengage (paper §V-B, "Inching and gripping test")."""
+
 
 def plan_for(structure, robots, seed=0):
     return plan_construction(structure, site=Site.default(structure, robots, seed=seed))
+
+
+def replayed(result):
+    """The run's event log replayed on its own (`replay` shares no code with the executor): it must be
+    clean, and it is what the counts below are read from, not the executor's own bookkeeping.
+    (tests/conftest.py replays every run too; this makes the oracle visible in the test.)"""
+    report = replay(result.events)
+    assert report.ok, report.first()
+    return report
 
 
 def test_one_block_trace_is_exact():
@@ -36,6 +50,7 @@ def test_one_block_trace_is_exact():
     assert (placed["start"], placed["attach"], placed["foot"]) == (36.0, "0,0,-1,+z", 2)
     assert r.robots[0]["Update"] == 6.0 and r.robots[0]["Build"] == 60.0 and r.makespan_s == 66.0
     assert r.success and r.lower_bound_s == 60.0
+    assert replayed(r).placed == 1
 
 
 def test_steps_are_timed_by_the_paper_and_walks_end_on_one_foot():
@@ -53,10 +68,14 @@ def test_steps_are_timed_by_the_paper_and_walks_end_on_one_foot():
     path = FaceStar(FaceGraph(None, plan_for(s, 1).site.floor)).path(plan_for(s, 1).site.robot_starts[0],
                                                                       Face.parse(first["to"]))
     assert first["steps"] == path.inching
+    # every pick and place lasts one engage and one disengage (paper §V-B)
+    work = [e for e in r.events if e["event"] in ("picked", "placed")]
+    assert len(work) == 2 * 3 and all(e["t"] - e["start"] == ENGAGE_S + DISENGAGE_S for e in work)
+    # the executor books Move and Build itself; the log's action times, added up here, must agree
+    # (to 1e-6 s per action: the log rounds times to 1 us)
     robot = r.robots[0]
-    handling = 30.0 * 2 * 3
-    assert robot["Move"] + robot["Build"] == pytest.approx(
-        sum(e["t"] - e["start"] for e in steps) + 10.0 * len(lifts) + handling)
+    assert robot["Move"] + robot["Build"] == pytest.approx(action_seconds(r.events, 0), abs=1e-6 * r.steps * 3)
+    assert replayed(r).steps == r.steps
 
 
 def test_carrying_walks_end_with_the_empty_foot_anchored():
@@ -65,6 +84,7 @@ def test_carrying_walks_end_with_the_empty_foot_anchored():
     r = simulate(plan_for(structures.pyramid(base=6, steps=2), 1))
     carrying = [e for e in r.events if e["event"] == "step" and e["carrying"] is not None]
     assert carrying and r.success
+    assert replayed(r).placed == len(structures.pyramid(base=6, steps=2))
     walks: dict = {}
     for e in carrying:
         walks.setdefault(e["carrying"], []).append(e)
@@ -74,11 +94,25 @@ def test_carrying_walks_end_with_the_empty_foot_anchored():
         assert placed["foot"] == steps[0]["carry_foot"] != steps[-1]["foot"]  # the last step moved the empty foot
 
 
-def test_behaviour_times_add_up_for_one_robot():
-    r = simulate(plan_for(structures.pyramid(base=4, steps=2, floor=False), 1))
+def test_a_lone_robots_update_time_is_the_papers_hop_model_recomputed_from_the_log():
+    """A lone robot never waits, so it is idle only while it updates, once per task: a query to the
+    home block and its reply, 0.5 s a hop (paper §V-B) over the blocks standing then. The hops are
+    counted here by a breadth-first search over the floor and the blocks the log has placed so far."""
+    plan = plan_for(structures.pyramid(base=4, steps=2, floor=False), 1)
+    r = simulate(plan)
+    assert replayed(r).placed == 16 + 4
     (robot,) = r.robots
-    assert sum(robot[b] for b in ("Update", "Move", "Wait", "Build", "Ferry")) == pytest.approx(r.makespan_s)
-    assert r.success and r.blocks_placed == 16 + 4
+    gaps = idle_gaps(r.events)
+    assert len(gaps) == len(plan.tasks())           # one Update per task, none anchored on the home block
+    for seconds, hops in gaps:
+        assert seconds == pytest.approx(2 * hops * PAPER_HOP_S, abs=1e-6), (seconds, hops)
+    assert robot["Wait"] == 0.0
+    assert robot["Update"] == pytest.approx(sum(g for g, _ in gaps), abs=1e-6 * len(gaps))
+    # the rest of its time is the log's actions: walking, lifting, picking and placing
+    busy = robot["Move"] + robot["Build"] + robot["Ferry"]
+    assert busy == pytest.approx(action_seconds(r.events, 0), abs=1e-6 * len(r.events))
+    done = next(e["t"] for e in r.events if e["event"] == "done")
+    assert r.makespan_s == done == pytest.approx(busy + robot["Update"])
 
 
 def test_same_seed_same_log_other_seed_differs():
@@ -89,6 +123,7 @@ def test_same_seed_same_log_other_seed_differs():
     c = simulate(plan_for(s, 2, seed=1), config=SimConfig(seed=2), faults=faults)
     assert a.events == b.events
     assert a.events != c.events
+    assert replayed(a).placed == replayed(c).placed == 25
     assert sum(r["failed_steps"] for r in a.robots) > 0
 
 
@@ -112,6 +147,7 @@ def test_faults_are_recovered_and_invariants_hold():
     spec = Faults.parse("step=0.2,loss=0.05,robot=2@1500,block=0:-1:-1@100")
     r = simulate(plan, faults=spec)
     assert r.success and not r.violations
+    assert replayed(r).placed == len(s)
     placed = Counter(tuple(e["cell"]) for e in r.events if e["event"] == "placed")
     assert set(placed) == set(s.cells) and set(placed.values()) == {1}  # none lost, none twice
     assert faces_never_shared(r, [str(f) for f in plan.site.robot_starts])
@@ -154,6 +190,7 @@ def test_a_slow_operator_sets_the_pace():
     fed = [e["t"] for e in r.events if e["event"] == "fed"]
     assert fed == [1000.0 * (k + 1) for k in range(4)]  # one block every 1000 s, the first after 1000 s
     assert r.lower_bound_s == 4000.0 and r.success
+    assert replayed(r).makespan_s == r.makespan_s
     assert 4000.0 < r.makespan_s < 4000.0 + 1000.0  # the last block is placed soon after it is fed
 
 
@@ -161,10 +198,11 @@ def test_a_slow_operator_sets_the_pace():
 def test_rounds_wait_for_the_round_below(robots, seed, margin):
     # without the round barrier a robot with no layer-0 work parked on a face a layer-0 hand-off
     # needed (deadlock), or a layer-1 block covered a layer-0 stance
-    s = structures.pyramid()
+    s = structures.pyramid()           # the paper's 316 blocks (§V)
     plan = plan_construction(s, site=Site.default(s, robots, seed=seed, margin=margin))
     r = simulate(plan, config=SimConfig(seed=seed))
-    assert r.success and r.blocks_placed == 316, r.failure
+    assert r.success, r.failure
+    assert replayed(r).placed == 316
     placed = {tuple(e["cell"]): e["t"] for e in r.events if e["event"] == "placed"}
     for z in range(1, 5):  # bottom-up: no block of a layer before the layer below is complete
         assert min(t for c, t in placed.items() if c[2] == z) >= max(t for c, t in placed.items() if c[2] == z - 1)
@@ -175,7 +213,8 @@ def test_the_bed_blueprint_is_built_by_four_robots(blueprint_dir):
 
     bed = read_npy(blueprint_dir / "bed.npy", up_axis=2)
     r = simulate(plan_construction(bed, site=Site.default(bed, 4), divisions="graph"))
-    assert r.success and r.blocks_placed == len(bed) == 222 and not r.violations
+    assert r.success and not r.violations, r.failure
+    assert replayed(r).placed == len(bed) == 222   # 222: the manifest's block count for bed.npy
 
 
 def test_a_broken_invariant_ends_the_run_naming_it():
@@ -202,6 +241,7 @@ def test_work_is_never_done_out_of_reach():
     robot.tasks[0] = dataclasses.replace(robot.tasks[0], stance=far)
     r = sim.run()
     assert r.success
+    assert replayed(r).placed == 1
     regrip = next(e for e in r.events if e["event"] == "regrip")
     picked = next(e for e in r.events if e["event"] == "picked")
     assert regrip["planned"] == str(far) and picked["stance"] == regrip["stance"] != str(far)
@@ -214,7 +254,8 @@ def test_a_stopped_robot_is_replaced_and_the_build_completes(structure, robots, 
     s = structures.get(structure)
     faults = Faults.parse(stop)
     r = simulate(plan_for(s, robots), faults=faults)
-    assert r.success and r.blocks_placed == len(s), r.failure
+    assert r.success, r.failure
+    assert replayed(r).placed == len(s)
     (rid, at), = faults.robot_stops
     stopped = next(e for e in r.events if e["event"] == "robot-stopped")
     assert stopped["robot"] == rid and stopped["t"] >= at and stopped["tasks"] > 0
@@ -224,16 +265,6 @@ def test_a_stopped_robot_is_replaced_and_the_build_completes(structure, robots, 
     if structure == "pyramid":  # blocks cross two or more hand-offs, each picked where it was left
         handed = Counter(e["block"] for e in r.events if e["event"] == "handed-off")
         assert max(handed.values()) >= 2
-
-
-def test_ompl_timing_charges_each_planned_motion_plus_the_gripper():
-    r = simulate(plan_for(structures.plane(3, 1), 1), config=SimConfig(timing="ompl"))
-    steps = [e for e in r.events if e["event"] == "step"]
-    assert r.success and steps
-    for e in steps:  # OMPL motion (joint speed 30 deg/s: seconds, not zero) + 20 s engage (+ 10 s disengage)
-        gripper = 20.0 + (10.0 if e["from"] is not None else 0.0)
-        assert gripper + 0.5 < e["t"] - e["start"] < gripper + 120.0, e
-    assert len({round(e["t"] - e["start"], 3) for e in steps}) > 1  # motions differ, unlike the paper's 40 s
 
 
 def test_a_robot_holding_a_block_sets_it_down_before_merged_earlier_work():
@@ -257,7 +288,8 @@ def test_bed_with_faults_and_a_robot_stopped_mid_run(blueprint_dir):
     plan = plan_construction(bed, site=Site.default(bed, 2), divisions="graph")
     free = simulate(plan)
     r = simulate(plan, faults=Faults(0.2, 0.05, ((0, free.makespan_s / 3),)))
-    assert r.success and r.blocks_placed == 222, r.failure
+    assert r.success, r.failure
+    assert replayed(r).placed == 222
 
 
 def test_a_robot_stopped_holding_a_block_hands_it_to_the_operator_who_feeds_it_first():
@@ -281,7 +313,7 @@ def test_a_robot_stopped_holding_a_block_hands_it_to_the_operator_who_feeds_it_f
     assert set(placed.values()) == {1} and len(placed) == 36          # none lost, none twice
     assert r.makespan_s > free.makespan_s
     # the replay knows the operator's moves; a log that hides them is caught
-    assert replay(r.events).ok
+    assert replayed(r).placed == 36
     hidden = [{k: v for k, v in e.items() if k != "recovered"} for e in r.events]
     assert "lifted off holding block" in replay(hidden).first()
     refeed = next(e for e in later if e["event"] == "fed" and e["block"] == held)

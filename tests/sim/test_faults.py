@@ -17,8 +17,10 @@ import pytest
 from smac_opt import structures
 from smac_opt.errors import InvalidInputError
 from smac_opt.planning import plan_construction
-from smac_opt.sim import Faults, simulate
+from smac_opt.sim import Faults, SimConfig, replay, simulate
 from smac_opt.site import Site
+
+from sim.eventlog import PAPER_HOP_S, idle_gaps
 
 
 @lru_cache(maxsize=None)
@@ -66,6 +68,7 @@ def test_each_fault_alone_is_survived(scenario):
               "step": Faults(step_failure=0.2), "loss": Faults(message_loss=0.1)}[scenario]
     r = simulate(plan, faults=faults)
     assert r.success, r.failure
+    assert replay(r.events).ok            # also done by tests/conftest.py for every run
     assert every_block_once(r, s)
     # each fault is seen doing what it does, and costs time (never saves it) where it acts
     if scenario == "offline":
@@ -86,6 +89,7 @@ def test_the_pyramid_with_four_robots_survives_every_fault_at_once():
     assert len(faults.block_offline) == 16                     # 5 % of 316
     r = simulate(plan, faults=faults)
     assert r.success, r.failure
+    assert replay(r.events).ok
     assert every_block_once(r, s)
     assert count(r, "block-failure-detected") == count(r, "block-offline") >= 12
     assert replaced_or_kept(r) and count(r, "removed") >= 3
@@ -103,3 +107,43 @@ def test_random_offline_blocks_are_seeded_and_fall_after_their_placement():
     assert all(placed[c] <= t < 5000.0 for c, t in a.block_offline)
     with pytest.raises(InvalidInputError):
         Faults().with_offline(cells, 1.5, 10.0, np.random.default_rng(0))
+
+
+def _without_times(events):
+    return [{k: v for k, v in e.items() if k not in ("t", "start")} for e in events]
+
+
+def test_message_loss_lengthens_update_time_as_the_resend_rule_predicts():
+    """Each hop of an Update's query and reply is resent until it gets through (smac_opt.sim.faults:
+    "resent until confirmed"), so with loss p a hop takes Geometric(1 - p) tries of 0.5 s (paper
+    §V-B): over N hops, N / (1 - p) tries on average, with variance N p / (1 - p)^2. A lone robot
+    does the same work whatever the loss, and is idle only while it updates, so the lossless log
+    gives N (hops counted from it, `idle_gaps`) and the lossy logs must match the prediction."""
+    s = structures.plane(4, 4)
+    plan = plan_construction(s, site=Site.default(s, 1))
+    clean = simulate(plan)
+    gaps = idle_gaps(clean.events)
+    assert [g for g, _ in gaps] == pytest.approx([2 * h * PAPER_HOP_S for _, h in gaps], abs=1e-6)
+    hops_per_run = sum(2 * h for _, h in gaps)             # query and reply
+    assert hops_per_run > 100
+    seeds = range(4)
+    mean_update = {}
+    for p in (0.1, 0.3):
+        runs = [simulate(plan, config=SimConfig(seed=k), faults=Faults(message_loss=p)) for k in seeds]
+        for r in runs:
+            # the same work, only slower updates: same events in the same order, each idle stretch
+            # a whole number of 0.5 s tries and never shorter than its lossless Update
+            assert r.success and _without_times(r.events) == _without_times(clean.events)
+            lossy = [g for g, _ in idle_gaps(r.events)]
+            assert len(lossy) == len(gaps) and r.robots[0]["Wait"] == 0.0
+            for g, (g0, _) in zip(lossy, gaps):
+                assert g == pytest.approx(PAPER_HOP_S * round(g / PAPER_HOP_S), abs=1e-6) and g >= g0 - 1e-6
+            assert r.robots[0]["Update"] == pytest.approx(sum(lossy), abs=1e-6 * len(lossy))   # booked = logged
+            assert r.makespan_s - clean.makespan_s == pytest.approx(sum(lossy) - sum(g for g, _ in gaps))
+        tries = sum(g for r in runs for g, _ in idle_gaps(r.events)) / PAPER_HOP_S
+        n = hops_per_run * len(runs)
+        # 4 standard deviations of the sum of n geometric draws: a false alarm about 1 in 16,000
+        assert abs(tries - n / (1 - p)) <= 4 * np.sqrt(n * p) / (1 - p), (p, tries, n / (1 - p))
+        mean_update[p] = tries * PAPER_HOP_S / len(runs)
+    # more loss, more Update time: the two 4-sigma bands above do not overlap, so this follows
+    assert clean.robots[0]["Update"] < mean_update[0.1] < mean_update[0.3]

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,20 +15,46 @@ from smac_opt import structures
 from smac_opt.cli import app
 from smac_opt.cli.study import parse_robot_counts
 from smac_opt.errors import InvalidInputError
-from smac_opt.planning import plan_construction
-from smac_opt.sim import BEHAVIOURS, PAPER_STEP_S
+from smac_opt.sim import BEHAVIOURS, replay
 from smac_opt.sim.study import (SMAC_PYRAMID_PLACED, SMAC_PYRAMID_STEPS, RobotTimes, StudyResult, StudyRun,
                                 fit_makespan, scalability)
-from smac_opt.site import Site
+
+from sim.eventlog import PAPER_HOP_S, action_seconds, idle_gaps
 
 runner = CliRunner()
-HANDLE_S = 20.0 + 10.0  # one engage + one disengage per pick or place
+ENGAGE_S, DISENGAGE_S = 20.0, 10.0
+"""The gripper's average engage and disengage (paper §V-B)."""
+DESIGN = Path(__file__).resolve().parents[2].parent / "shared" / "DESIGN.md"
+"""Where the SMAC authors' reference numbers are transcribed (§8, "Reference data"), when ../shared exists."""
+
+
+def logged(monkeypatch, logs: dict):
+    """Keep the event log of every run a study makes, by (robots, seed): the study keeps only numbers."""
+    import smac_opt.sim.study as study_module
+
+    real = study_module.simulate
+
+    def keep(plan, *args, config, **kwargs):
+        result = real(plan, *args, config=config, **kwargs)
+        logs[(len(plan.site.robot_starts), config.seed)] = result.events
+        return result
+
+    monkeypatch.setattr(study_module, "simulate", keep)
 
 
 @pytest.fixture(scope="module")
-def small():
-    """A 4x4 plane with 1 and 2 robots, two seeds each."""
-    return scalability(structures.plane(4, 4), robots=(1, 2), seeds=2, name="plane4")
+def small_logs():
+    """A 4x4 plane with 1 and 2 robots, two seeds each, and the event log of each run."""
+    logs: dict = {}
+    with pytest.MonkeyPatch.context() as mp:
+        logged(mp, logs)
+        study = scalability(structures.plane(4, 4), robots=(1, 2), seeds=2, name="plane4")
+    return study, logs
+
+
+@pytest.fixture(scope="module")
+def small(small_logs):
+    return small_logs[0]
 
 
 def _synthetic(failure: str | None = "deadlock: robot 1 waits for face 1,2,0,+z; robot 2, too") -> StudyResult:
@@ -55,12 +84,27 @@ def test_fit_degree_drops_with_few_counts_and_rejects_nothing():
         fit_makespan([], [])
 
 
-def test_smac_authors_reference_numbers():
-    assert SMAC_PYRAMID_STEPS == {1: 61_850, 2: 31_013, 3: 25_155, 4: 19_702}
-    assert SMAC_PYRAMID_PLACED == {1: 316, 2: 316, 3: 313, 4: 311}
+def test_smac_authors_reference_numbers_are_the_ones_transcribed_in_the_design_notes():
+    """The constants against their source: ../shared/DESIGN.md §8 transcribes the SMAC authors' CSVs
+    (pyramid 316 blocks, simulator time steps by robot count; the CSVs themselves are not shipped)."""
+    if not DESIGN.is_file():
+        pytest.skip("../shared/DESIGN.md not present")
+    text = " ".join(DESIGN.read_text().split())
+    steps = re.search(r"pyramid 316 blocks, 1/2/3/4 robots: ([\d,]+) / ([\d,]+) / ([\d,]+) / ([\d,]+) steps", text)
+    short = re.search(r"the 3- and 4-robot runs placed only (\d+) and (\d+) blocks", text)
+    assert steps and short, "DESIGN.md §8 no longer states the SMAC authors' pyramid runs"
+    assert SMAC_PYRAMID_STEPS == {n: int(v.replace(",", "")) for n, v in zip((1, 2, 3, 4), steps.groups())}
+    assert SMAC_PYRAMID_PLACED == {1: 316, 2: 316, 3: int(short.group(1)), 4: int(short.group(2))}
 
 
-def test_study_runs_every_count_and_seed_and_completes(small):
+def test_study_runs_every_count_and_seed_and_completes(small_logs):
+    small, logs = small_logs
+    # each run's log replayed here, apart from the study's own use of `replay` (the module fixture is
+    # made before tests/conftest.py's per-test replay hook is in place)
+    for (robots, seed), events in logs.items():
+        report = replay(events)
+        assert report.ok and report.placed == 16, ((robots, seed), report.first())
+    assert sorted(logs) == [(r.robots, r.seed) for r in small.runs]
     assert [(r.robots, r.seed) for r in small.runs] == [(1, 0), (1, 1), (2, 0), (2, 1)]
     assert small.structure == "plane4" and small.blocks == 16 and small.timing == "paper"
     assert small.all_completed and small.robot_counts == (1, 2)
@@ -72,18 +116,34 @@ def test_study_runs_every_count_and_seed_and_completes(small):
 
 
 @pytest.mark.parametrize("robots, seed", [(1, 0), (2, 1)])
-def test_busy_time_is_the_paper_step_model(small, robots, seed):
-    """With paper timing every inching step costs 40 s and every pick or place 30 s, booked to
-    Move, Build or Ferry; a lone robot is never idle, so its booked time is the makespan."""
+def test_booked_behaviour_times_are_recomputed_from_the_log(small_logs, robots, seed):
+    """The study keeps the executor's booking per robot and behaviour; the run's event log gives the
+    same numbers without it: busy time (Move, Build, Ferry) is the sum of the robot's logged
+    actions, and the rest up to its 'done' is Update and Wait. Each action lasts what paper §V-B
+    says: a step 40 s (30 s when the moving foot starts free), a pick or a place 20 + 10 s."""
+    small, logs = small_logs
     run = next(r for r in small.runs if (r.robots, r.seed) == (robots, seed))
-    s = structures.plane(4, 4)
-    plan = plan_construction(s, site=Site.default(s, robots, seed=seed))
-    handled = sum(1 for t in plan.tasks() if t.kind in ("pick", "place"))
-    busy = sum(run.behaviour_s(b).sum() for b in ("Move", "Build", "Ferry"))
-    assert busy == pytest.approx(PAPER_STEP_S * run.steps + HANDLE_S * handled)
-    if robots == 1:
-        assert run.per_robot[0]["Wait"] == 0.0
-        assert run.per_robot[0].total_s == pytest.approx(run.makespan_s)
+    events = logs[(robots, seed)]
+    for e in events:
+        if e["event"] == "step":
+            assert e["t"] - e["start"] == (30.0 if e["from"] is None else 40.0), e
+        elif e["event"] in ("picked", "placed", "handed-off"):
+            assert e["t"] - e["start"] == ENGAGE_S + DISENGAGE_S, e
+        elif e["event"] == "lifted":
+            assert e["t"] - e["start"] == DISENGAGE_S, e
+    for rt in run.per_robot:
+        tol = 1e-6 * len(events)                           # the log rounds every time to 1 us
+        busy = rt["Move"] + rt["Build"] + rt["Ferry"]
+        assert busy == pytest.approx(action_seconds(events, rt.id), abs=tol)
+        assert rt.steps == sum(1 for e in events if e["event"] == "step" and e["robot"] == rt.id)
+        done = [e["t"] for e in events if e["event"] == "done" and e["robot"] == rt.id]
+        assert len(done) == 1 and rt.total_s == pytest.approx(done[0], abs=tol)
+    assert run.makespan_s == max(e["t"] for e in events)
+    if robots == 1:  # a lone robot never waits: its idle time is its Updates, by the hop model (§V-B)
+        (rt,) = run.per_robot
+        gaps = idle_gaps(events)
+        assert rt["Wait"] == 0.0 and all(g == pytest.approx(2 * h * PAPER_HOP_S, abs=1e-6) for g, h in gaps)
+        assert rt["Update"] == pytest.approx(sum(g for g, _ in gaps), abs=1e-6 * len(gaps))
 
 
 def test_study_is_deterministic(small):
@@ -93,6 +153,29 @@ def test_study_is_deterministic(small):
     assert calls == [(1, 2, 2, 0), (2, 2, 2, 1)]
     strip = [(r.makespan_s, r.steps, r.per_robot) for r in again.runs]
     assert strip == [(r.makespan_s, r.steps, r.per_robot) for r in small.runs if r.robots == 2]
+
+
+def test_a_run_whose_log_does_not_replay_is_not_counted_a_success(monkeypatch):
+    """The study's success rule: the executor's verdict *and* a clean replay of the run's log. A log
+    with one pick taken out (the executor itself still says success) makes the run a failure, named
+    by the replay, and it is left out of the fit and the completed counts."""
+    import smac_opt.sim.study as study_module
+
+    real, forged = study_module.simulate, {}
+
+    def hide_a_pick(plan, *args, **kwargs):
+        result = real(plan, *args, **kwargs)
+        events = tuple(e for e in result.events if not (e["event"] == "picked" and e["block"] == 1))
+        forged["events"], forged["success"] = events, result.success
+        return dataclasses.replace(result, events=events)
+
+    monkeypatch.setattr(study_module, "simulate", hide_a_pick)
+    study = scalability(structures.plane(2, 1), robots=(1,), name="forged")
+    (run,) = study.runs
+    assert forged["success"] and len(forged["events"]) > 0
+    assert not run.success and not study.all_completed and study.fit is None
+    assert run.failure == replay(forged["events"]).first() and "places block 1" in run.failure
+    assert study.summary()[0]["completed"] == 0 and study.summary()[0]["makespan_s"] is None
 
 
 def test_fit_and_summary_use_completed_runs_only():
@@ -127,10 +210,24 @@ def test_bad_robot_counts(bad):
         scalability(structures.plane(2, 2), robots=bad)
 
 
-def test_more_robots_build_the_paper_plane_faster():
+def test_more_robots_build_the_paper_plane_faster(monkeypatch):
+    """Paper §V, "Scalability study", on its 10x10 plane: the time decreases with more robots,
+    "especially when comparing a single robot and four robots", along a sublinear trend. The paper
+    gives the plane only as a figure, and the SMAC authors' numbers are for the pyramid, so there is
+    no speed-up to compare with; what is checked is the paper's claim (faster, sublinear) and that
+    the four-robot makespan respects bounds no schedule can beat: every block picked and placed once
+    (2 x (20 + 10) s, paper §V-B) shared among four robots, and the busiest robot's logged actions.
+    (An earlier "four < 0.6 x one" had no source: it was the output of this simulator.)"""
+    logs: dict = {}
+    logged(monkeypatch, logs)
     study = scalability(structures.plane(10, 10), robots=(1, 4), name="plane")
+    assert study.all_completed
     one, four = (study.makespan_s(n)[0] for n in (1, 4))
-    assert study.all_completed and four < 0.6 * one
+    assert 1.0 < one / four < 4.0, one / four
+    handling = 100 * 2 * (ENGAGE_S + DISENGAGE_S)
+    assert four >= handling / 4
+    assert four >= max(action_seconds(logs[(4, 0)], k) for k in range(4))
+    assert one >= handling + sum(g for g, _ in idle_gaps(logs[(1, 0)]))   # a lone robot also updates
 
 
 def test_figures(small, tmp_path):
@@ -139,7 +236,15 @@ def test_figures(small, tmp_path):
 
     fig = plot_scalability([small, _synthetic()], reference=SMAC_PYRAMID_STEPS)
     ax, twin = fig.axes
-    assert "fit: +0.0417 n² -0.236 n +0.444 h" in [t.get_text() for t in ax.get_legend().get_texts()]
+    # each legend's fit against numpy.polyfit on that study's completed runs (the synthetic 4-robot run
+    # failed and is left out), in hours; the legend prints 3 significant digits: 0.5 % rounding
+    fits = [t.get_text() for t in ax.get_legend().get_texts() if t.get_text().startswith("fit:")]
+    expected = [np.polyfit([1, 1, 2, 2], small.makespan_s(1).tolist() + small.makespan_s(2).tolist(), 1) / 3600,
+                np.polyfit([1, 2, 3], [900.0, 500.0, 400.0], 2) / 3600]
+    assert len(fits) == len(expected)
+    for text, coefficients in zip(fits, expected):
+        shown = [float(v) for v in re.findall(r"[+-][\d.]+(?:e[+-]?\d+)?", text.removesuffix(" h"))]
+        assert shown == pytest.approx(coefficients.tolist(), rel=5e-3), (text, coefficients)
     assert twin.get_ylabel().startswith("SMAC authors")
     assert save_figure(fig, tmp_path / "s.png").stat().st_size > 0
     fig = plot_behaviours(small, seeds=[0])
