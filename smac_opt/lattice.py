@@ -260,10 +260,10 @@ class Structure:
 
     def __contains__(self, cell: object) -> bool:
         try:
-            x, y, z = (int(v) for v in cell)  # type: ignore[union-attr]
+            x, y, z = cell  # type: ignore[misc]
+            i, j, k = int(x) - self._origin[0], int(y) - self._origin[1], int(z) - self._origin[2]
         except (TypeError, ValueError):
             return False
-        i, j, k = x - self._origin[0], y - self._origin[1], z - self._origin[2]
         sx, sy, sz = self._grid.shape
         return 0 <= i < sx and 0 <= j < sy and 0 <= k < sz and bool(self._grid[i, j, k])
 

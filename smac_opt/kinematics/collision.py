@@ -88,53 +88,124 @@ class Contact:
 
 
 class CollisionWorld:
-    """The blocks (and optionally the floor) a robot must not touch, in an FCL broadphase manager."""
+    """The blocks (and optionally the floor) a robot must not touch, in an FCL broadphase manager.
+
+    `sync` moves the world to another set of blocks in place, touching only the blocks that
+    changed and their neighbours; `version` counts the changes, so checkers built on the world
+    know when to test their stance again.
+    """
 
     def __init__(self, blocks: Structure | Iterable[Cell], block_side: float, *, floor: bool = True):
         if not (np.isfinite(block_side) and block_side > 0):
             raise InvalidInputError(f"block_side must be a positive length in m, got {block_side!r}")
-        cells = _surface_cells(blocks)
         self.block_side = float(block_side)
         self.floor = bool(floor)
-        self.cells: tuple[Cell, ...] = cells
+        self.version = 0
+        self._object_at: dict[Cell, tuple[fcl.CollisionObject, fcl.Box]] = {}
         self._cell_of: dict[int, Cell] = {}
-        objects = []
-        L = self.block_side
-        for cell in cells:
-            box = fcl.Box(L, L, L)
-            self._cell_of[id(box)] = cell
-            objects.append(fcl.CollisionObject(box, fcl.Transform((np.asarray(cell, float) + 0.5) * L)))
-        self._objects = objects                      # keep the Python objects alive
+        self._grid, self._origin = _occupancy(blocks)
         self.manager = fcl.DynamicAABBTreeCollisionManager()
-        if objects:
-            self.manager.registerObjects(objects)
+        surface = _surface_cells(self._grid, self._origin)
+        if surface:
+            self.manager.registerObjects([self._new_object(cell) for cell in surface])
         self.manager.setup()
-        log.debug("collision world: %d surface blocks, floor=%s", len(cells), self.floor)
+        log.debug("collision world: %d surface blocks, floor=%s", len(surface), self.floor)
+
+    def __len__(self) -> int:
+        """The number of blocks in the broadphase (those with an exposed face)."""
+        return len(self._object_at)
+
+    @property
+    def cells(self) -> tuple[Cell, ...]:
+        """The blocks with an exposed face, sorted."""
+        return tuple(sorted(self._object_at))
 
     def cell_of(self, geometry) -> Cell | None:
         """The cell of a block's FCL geometry (as found in a contact), or None."""
         return self._cell_of.get(id(geometry))
 
+    def sync(self, blocks: Structure | Iterable[Cell]) -> None:
+        """Make the world hold ``blocks``: cost grows with the blocks that changed, not with all."""
+        grid, origin = _occupancy(blocks)
+        changed = _changed_cells(self._grid, self._origin, grid, origin)
+        self._grid, self._origin = grid, origin
+        if not changed:
+            return
+        near = {(x + dx, y + dy, z + dz) for x, y, z in changed for dx, dy, dz in _SELF_AND_NEIGHBOURS}
+        for cell in near:
+            exposed = _is_surface(grid, origin, cell)
+            held = self._object_at.get(cell)
+            if exposed and held is None:
+                self.manager.registerObject(self._new_object(cell))
+            elif held is not None and not exposed:
+                obj, box = self._object_at.pop(cell)
+                self.manager.unregisterObject(obj)
+                del self._cell_of[id(box)]
+        self.manager.update()
+        self.version += 1
 
-def _surface_cells(blocks: Structure | Iterable[Cell]) -> tuple[Cell, ...]:
-    """Cells with at least one exposed face, sorted."""
+    def _new_object(self, cell: Cell) -> fcl.CollisionObject:
+        box = fcl.Box(self.block_side, self.block_side, self.block_side)
+        obj = fcl.CollisionObject(box, fcl.Transform((np.asarray(cell, float) + 0.5) * self.block_side))
+        self._object_at[cell] = (obj, box)
+        self._cell_of[id(box)] = cell
+        return obj
+
+
+_SELF_AND_NEIGHBOURS = ((0, 0, 0), (1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+
+
+def _occupancy(blocks: Structure | Iterable[Cell]) -> tuple[np.ndarray, np.ndarray]:
+    """An occupancy grid of ``blocks`` and its origin cell (a 0-size grid when there are none)."""
     if isinstance(blocks, Structure):
-        grid, origin = blocks.grid, np.asarray(blocks.origin)
-    else:
-        arr = np.asarray([tuple(c) for c in blocks], dtype=float).reshape(-1, 3)
-        if arr.size == 0:
-            return ()
-        if not np.all(arr == np.round(arr)):
-            raise InvalidInputError("block cells must be integer triples")
-        arr = arr.astype(np.int64)
-        origin = arr.min(axis=0)
-        grid = np.zeros(tuple(arr.max(axis=0) - origin + 1), dtype=bool)
-        grid[tuple((arr - origin).T)] = True
+        return blocks.grid, np.asarray(blocks.origin, dtype=np.int64)
+    arr = np.asarray([tuple(c) for c in blocks], dtype=float).reshape(-1, 3)
+    if arr.size == 0:
+        return np.zeros((0, 0, 0), dtype=bool), np.zeros(3, dtype=np.int64)
+    if not np.all(arr == np.round(arr)):
+        raise InvalidInputError("block cells must be integer triples")
+    arr = arr.astype(np.int64)
+    origin = arr.min(axis=0)
+    grid = np.zeros(tuple(arr.max(axis=0) - origin + 1), dtype=bool)
+    grid[tuple((arr - origin).T)] = True
+    return grid, origin
+
+
+def _surface_cells(grid: np.ndarray, origin: np.ndarray) -> tuple[Cell, ...]:
+    """Cells with at least one exposed face, sorted."""
+    if grid.size == 0:
+        return ()
     p = np.pad(grid, 1)
     buried = (p[2:, 1:-1, 1:-1] & p[:-2, 1:-1, 1:-1] & p[1:-1, 2:, 1:-1] & p[1:-1, :-2, 1:-1]
               & p[1:-1, 1:-1, 2:] & p[1:-1, 1:-1, :-2])
     idx = np.argwhere(grid & ~buried) + origin
     return tuple(sorted((int(x), int(y), int(z)) for x, y, z in idx))
+
+
+def _changed_cells(grid_a: np.ndarray, origin_a: np.ndarray, grid_b: np.ndarray,
+                   origin_b: np.ndarray) -> list[Cell]:
+    """Cells occupied in one grid and not in the other."""
+    boxes = [(o, o + np.asarray(g.shape)) for g, o in ((grid_a, origin_a), (grid_b, origin_b)) if g.size]
+    if not boxes:
+        return []
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
+    diff = np.zeros(tuple(hi - lo), dtype=bool)
+    for g, o in ((grid_a, origin_a), (grid_b, origin_b)):
+        if g.size:
+            at = tuple(slice(int(a), int(a) + n) for a, n in zip(o - lo, g.shape))
+            diff[at] ^= g
+    return [(int(x), int(y), int(z)) for x, y, z in np.argwhere(diff) + lo]
+
+
+def _is_surface(grid: np.ndarray, origin: np.ndarray, cell: Cell) -> bool:
+    """True when ``cell`` holds a block with at least one face not against another block."""
+    def occupied(c) -> bool:
+        i = (c[0] - origin[0], c[1] - origin[1], c[2] - origin[2])
+        return all(0 <= i[k] < grid.shape[k] for k in range(3)) and bool(grid[i])
+
+    x, y, z = cell
+    return occupied(cell) and not all(occupied((x + dx, y + dy, z + dz)) for dx, dy, dz in _SELF_AND_NEIGHBOURS[1:])
 
 
 _CAPSULE, _CYLINDER, _BOX = 0, 1, 2
@@ -255,16 +326,15 @@ class CollisionChecker:
         reach = (np.hypot(self._chain.a, self._chain.offset) + self._chain.b + self._chain.c
                  + np.hypot(self._chain.d, self._chain.offset) + geometry.block_side + bounds.max())
         self._floor_near = world.floor and self._base[2, 3] - reach < 0
-        # static parts (base foot, a block it holds) are placed and tested once
+        # static parts (base foot, a block it holds) are placed once, and tested again only when
+        # the world changes
         R, c = self._place(chain_frames(self._chain, np.zeros((1, 5)))[0])
-        self._static_ok = True
-        for i, p in enumerate(self.parts):
-            if p.static:
-                self._set(i, R[i], c[i])
-                if self._hits_world(self._objects[i]):
-                    self._static_ok = False
-        if world.floor and np.any(self._floor_depth(R, c)[[i for i, p in enumerate(self.parts) if p.static]] < 0):
-            self._static_ok = False
+        self._static = [i for i, p in enumerate(self.parts) if p.static]
+        for i in self._static:
+            self._set(i, R[i], c[i])
+        self._static_on_floor_ok = not (world.floor and np.any(self._floor_depth(R, c)[self._static] < 0))
+        self._static_version = None
+        self._static_free = False
         if not self._static_ok:
             log.debug("stance %s: the docked foot or its block already collides", stance)
 
@@ -273,6 +343,14 @@ class CollisionChecker:
     def stance_free(self) -> bool:
         """False when the base foot (or the block it holds) already touches a block or the floor."""
         return self._static_ok
+
+    @property
+    def _static_ok(self) -> bool:
+        if self._static_version != self.world.version:
+            self._static_free = self._static_on_floor_ok and not any(
+                self._hits_world(self._objects[i]) for i in self._static)
+            self._static_version = self.world.version
+        return self._static_free
 
     def is_free(self, q) -> bool:
         """True when configuration ``q`` (J1..J5, rad) is collision free with the clearance margin."""
@@ -396,7 +474,7 @@ class CollisionChecker:
         for i in self._moving:
             self._set(i, R[i], c[i])
         self._robot.update()
-        if self.world.cells:
+        if len(self.world):
             cdata = fcl.CollisionData(self._req, fcl.CollisionResult())
             self.world.manager.collide(self._robot, cdata, _first_hit)
             if cdata.result.is_collision:

@@ -86,11 +86,11 @@ class StepChecker:
         self.cache_hits = 0
 
     def update(self, graph: FaceGraph) -> None:
-        """Switch to ``graph`` (blocks added or removed). The IK and verdict caches stay valid: a
-        verdict is reused only where the occupancy of its region still matches."""
+        """Switch to ``graph`` (blocks added or removed). The collision world changes in place, so
+        the stance checkers built on it stay. The IK and verdict caches stay valid: a verdict is
+        reused only where the occupancy of its region still matches."""
         self.graph = graph
-        self.world = CollisionWorld(graph.structure or (), self.geometry.block_side, floor=True)
-        self._checkers.clear()
+        self.world.sync(graph.structure or ())
 
     def check(self, step: StepQuery, q_current: np.ndarray | None) -> StepPlan | str:
         """The checked `StepPlan`, or a short reason why the step fails."""

@@ -1,0 +1,52 @@
+"""CollisionWorld.sync: a world moved in place holds exactly what a fresh world would.
+
+Oracle: a `CollisionWorld` built from scratch on the same blocks (the constructor's whole-grid
+surface computation shares no code with sync's local neighbourhood update), and checkers on the
+two worlds giving the same verdict for the same configurations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smac_opt.kinematics import CollisionChecker, CollisionWorld, Dock, Stance, solve_ik
+from smac_opt.lattice import Direction, Face
+
+from lattice_strategies import cells
+
+L = 0.0762
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.sets(cells, max_size=12), min_size=1, max_size=5))
+def test_synced_world_matches_a_fresh_one(sequence):
+    world = CollisionWorld(sequence[0], L)
+    for previous, blocks in zip(sequence, sequence[1:]):
+        before = world.version
+        world.sync(blocks)
+        fresh = CollisionWorld(blocks, L)
+        assert world.cells == fresh.cells and len(world) == len(fresh)
+        assert world.version == before + (blocks != previous)  # a no-op sync keeps checkers' verdicts
+        for cell in world.cells:  # every broadphase box maps back to its cell
+            obj, box = world._object_at[cell]
+            assert world.cell_of(box) == cell
+
+
+def test_a_stance_checker_sees_blocks_added_and_removed_in_place(paper):
+    anchor = Dock(Face((1, 1, 0), Direction.PZ))
+    plate = {(x, y, 0) for x in range(6) for y in range(4)}
+    world = CollisionWorld(plate, L)
+    checker = CollisionChecker(paper, world, Stance(anchor))
+    q = [s.array for s in solve_ik(paper, anchor, Dock(Face((3, 1, 0), Direction.PZ))).solutions]
+    assert checker.stance_free and all(checker.is_free(x) for x in q)
+    wall = plate | {(2, y, z) for y in range(4) for z in (1, 2, 3)}  # a wall between the feet
+    world.sync(wall)
+    fresh = CollisionChecker(paper, CollisionWorld(wall, L), Stance(anchor))
+    assert [checker.is_free(x) for x in q] == [fresh.is_free(x) for x in q] == [False] * len(q)
+    world.sync(wall | {(1, 1, 1)})  # a block on the anchored face: the stance itself collides
+    assert not checker.stance_free and not checker.is_free(q[0])
+    world.sync(plate)
+    assert checker.stance_free and all(checker.is_free(x) for x in q)
+    assert np.array_equal(checker.is_free_many(np.array(q)), np.ones(len(q), dtype=bool))
