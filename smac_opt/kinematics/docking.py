@@ -154,6 +154,20 @@ def translation(z: float) -> np.ndarray:
     return T
 
 
+def sole_frames(faces: list[Face], yaw: int, block_side: float, carrying_block: bool = False) -> np.ndarray:
+    """`sole_frame` of a dock with ``yaw`` on each of ``faces``, at once: (N, 4, 4)."""
+    T = np.zeros((len(faces), 4, 4))
+    if not faces:
+        return T
+    T[:, :3, :3] = [_rotation(f.direction, yaw) for f in faces]
+    cells = np.array([f.cell for f in faces], dtype=float) + 0.5
+    T[:, :3, 3] = (cells + 0.5 * np.array([f.direction.vector for f in faces], dtype=float)) * block_side
+    if carrying_block:
+        T[:, :3, 3] += block_side * T[:, :3, 2]
+    T[:, 3, 3] = 1.0
+    return T
+
+
 def sole_frame(dock: Dock, block_side: float, carrying_block: bool = False, standoff: float = 0.0) -> np.ndarray:
     """The foot's sole frame for ``dock``: one block further out with a carried block, and
     ``standoff`` (m) further along the normal (a foot hovering above its face, paper §IV-B)."""

@@ -37,7 +37,7 @@ import numpy as np
 from ..design.geometry import InchwormGeometry
 from ..lattice import DIRECTIONS, Cell, Direction, Face
 from .collision import DEFAULT_MARGIN, CollisionChecker, CollisionWorld, Stance
-from .docking import Carry, Dock, Foot, direction_of, sole_frame
+from .docking import Carry, Dock, Foot, direction_of, sole_frame, sole_frames
 from .ik import solve_ik_many
 from .model import Chain, as_foot
 
@@ -177,22 +177,22 @@ def _cached_map(geometry: InchwormGeometry, carry: Carry, base_foot: Foot, margi
     base = sole_frame(CANONICAL_ANCHOR, L, carry is Carry.BASE)
 
     def solve(faces: list[RelativeFace], yaw: int):
-        soles = np.array([sole_frame(Dock(f.face, yaw), L, carry is Carry.TIP) for f in faces]).reshape(-1, 4, 4)
-        return solve_ik_many(geometry, base, soles, base_foot=base_foot)
+        return solve_ik_many(geometry, base, sole_frames([f.face for f in faces], yaw, L, carry is Carry.TIP),
+                             base_foot=base_foot)
 
     # the leg-plane test does not depend on the yaw: screen with yaw 0, then solve every yaw
     first = solve(candidates, 0)
     in_plane = [f for k, f in enumerate(candidates) if first.reason_code[k] != 1]
     batches = [solve(in_plane, yaw) for yaw in range(4)]
     reachable = [b.reachable for b in batches]
-    stance = Stance(CANONICAL_ANCHOR, base_foot, carry)
+    world = CollisionWorld((), L, floor=False)  # the anchor's block and the target's, one pair at a time
+    checker = CollisionChecker(geometry, world, Stance(CANONICAL_ANCHOR, base_foot, carry), margin=margin)
     steps = []
     for k, face in enumerate(in_plane):
         yaws = tuple(y for y in range(4) if reachable[y][k])
         if not yaws:
             continue
-        world = CollisionWorld({(0, 0, 0), tuple(face.offset)}, L, floor=False)
-        checker = CollisionChecker(geometry, world, stance, margin=margin)
+        world.sync({(0, 0, 0), tuple(face.offset)})
         clear = tuple(y for y in yaws
                       if any(checker.is_free(q) for q in batches[y].result(k).configurations))
         steps.append(ReachableStep(face, yaws, clear))

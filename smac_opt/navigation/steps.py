@@ -33,7 +33,7 @@ from ..kinematics.collision import DEFAULT_MARGIN
 from ..kinematics.docking import Carry, Foot
 from ..kinematics.ik import IKResult
 from ..kinematics.reachability import CANONICAL_ANCHOR, RelativeFace, to_relative_dock
-from ..lattice import Face
+from ..lattice import Direction, Face
 from .facegraph import FaceGraph
 
 Q = tuple[float, float, float, float, float]
@@ -80,7 +80,10 @@ class StepChecker:
         self._checkers: OrderedDict = OrderedDict()
         self._max_checkers = max_checkers
         self._ik: dict = {}
-        self._verdicts: dict = {}     # key -> (region offsets, {occupancy bytes: verdict})
+        self._relative: dict = {}     # (anchor direction, offset, face direction) -> relative dock
+        self._regions: dict = {}      # (foot, carry, rel_s, rel_t) -> region offsets
+        self._rotated: dict = {}      # (key, anchor direction) -> region offsets turned onto the anchor
+        self._verdicts: dict = {}     # key -> {occupancy of its region (bytes): verdict}
         self._forbidden: dict = {}    # key -> [(region offsets, occupancy, reason)] found by motion planning
         self.checks = 0
         self.cache_hits = 0
@@ -95,39 +98,59 @@ class StepChecker:
     def check(self, step: StepQuery, q_current: np.ndarray | None) -> StepPlan | str:
         """The checked `StepPlan`, or a short reason why the step fails."""
         self.checks += 1
-        anchor = Dock(step.anchor, 0)
-        key, R, origin = self._key(step, anchor, q_current)
+        key = self._key(step, q_current)
         (_, _, rel_s, rel_t, _) = key
+        origin = step.anchor.cell
         for offsets, occupancy, reason in self._forbidden.get(key, ()):
-            if np.array_equal(self.graph.occupied(origin + offsets @ R.T), occupancy):
+            if np.array_equal(self.graph.occupied(origin + offsets @ _rotation(step.anchor).T), occupancy):
                 return reason
         entry = self._verdicts.get(key)
         if entry is not None:  # one region per relative step (it follows from the IK poses alone)
-            offsets, verdicts = entry
-            verdict = verdicts.get(self.graph.occupied(origin + offsets @ R.T).tobytes())
+            verdict = entry.get(self._occupancy(key, step.anchor))
             if verdict is not None:
                 self.cache_hits += 1
                 return self._realize(step, verdict)
-        verdict, offsets = self._decide(step, anchor, rel_s, rel_t, q_current)
-        occupancy = self.graph.occupied(origin + offsets @ R.T).tobytes()
-        self._verdicts.setdefault(key, (offsets, {}))[1][occupancy] = verdict
+        verdict = self._decide(step, Dock(step.anchor, 0), rel_s, rel_t, q_current)
+        self._verdicts.setdefault(key, {})[self._occupancy(key, step.anchor)] = verdict
         return self._realize(step, verdict)
+
+    def _occupancy(self, key, anchor: Face) -> bytes:
+        """The occupancy of a relative step's region around ``anchor``, as a cache key."""
+        turned = self._rotated.get((key, anchor.direction))
+        if turned is None:
+            foot, carry, rel_s, rel_t, _ = key
+            turned = self._region(foot, carry, rel_s, rel_t) @ _rotation(anchor).T
+            self._rotated[key, anchor.direction] = turned
+        return self.graph.occupied(turned + anchor.cell).tobytes()
 
     def forbid(self, step: StepQuery | StepPlan, q_current: np.ndarray | None, reason: str) -> None:
         """Record that ``step`` fails for a reason found later (no collision-free motion): Face* will
         reject it wherever the same relative step meets the same blocks within the robot's reach."""
-        anchor = Dock(step.anchor, 0)
-        key, R, origin = self._key(step, anchor, q_current)
+        key = self._key(step, q_current)
         n = int(math.ceil(self._reach() / self.geometry.block_side)) + 1
         axis = np.arange(-n, n + 1)
         offsets = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
-        self._forbidden.setdefault(key, []).append((offsets, self.graph.occupied(origin + offsets @ R.T), reason))
+        occupancy = self.graph.occupied(step.anchor.cell + offsets @ _rotation(step.anchor).T)
+        self._forbidden.setdefault(key, []).append((offsets, occupancy, reason))
 
-    def _key(self, step, anchor: Dock, q_current):
-        rel_t = to_relative_dock(Dock(step.target, 0), anchor)
-        rel_s = to_relative_dock(Dock(step.source, 0), anchor) if step.source is not None else None
+    def _key(self, step, q_current):
+        """The cache key of a step: its faces relative to the anchor (canonical frame) and the pose
+        it starts from."""
+        rel_t = self._relative_dock(step.anchor, step.target)
+        rel_s = self._relative_dock(step.anchor, step.source) if step.source is not None else None
         q_key = None if q_current is None else tuple(np.round(np.asarray(q_current), 6))
-        return (step.base_foot, step.carrying, rel_s, rel_t, q_key), anchor.rotation(), np.asarray(step.anchor.cell)
+        return (step.base_foot, step.carrying, rel_s, rel_t, q_key)
+
+    def _relative_dock(self, anchor: Face, face: Face) -> tuple[RelativeFace, int]:
+        """`to_relative_dock` of ``face`` (yaw 0) from ``anchor`` (yaw 0): it depends only on the
+        offset between their cells and the two directions, so it is computed once per such triple."""
+        (ax, ay, az), (fx, fy, fz) = anchor.cell, face.cell
+        k = (anchor.direction, fx - ax, fy - ay, fz - az, face.direction)
+        rel = self._relative.get(k)
+        if rel is None:
+            rel = to_relative_dock(Dock(Face(k[1:4], face.direction), 0), Dock(Face((0, 0, 0), anchor.direction), 0))
+            self._relative[k] = rel
+        return rel
 
     def _reach(self) -> float:
         g = self.geometry
@@ -139,23 +162,21 @@ class StepChecker:
         above = self._solve(foot, carry, rel_t, self.standoff)
         engaged = self._solve(foot, carry, rel_t, 0.0)
         leaving = self._solve(foot, carry, rel_s, self.standoff) if rel_s is not None else None
-        seen = [r.configurations for r in (above, engaged, leaving) if r is not None]
-        offsets = self.region(np.concatenate(seen), foot, carry)
         checker = self._checker(step.anchor, anchor, foot, carry)
         if not checker.stance_free:
-            return "anchored foot collides", offsets
+            return "anchored foot collides"
         reference = np.zeros(5) if q_current is None else np.asarray(q_current, dtype=float)
         q_dis = None
         if leaving is not None:
             if not leaving.reachable:
-                return f"disengaged pose {leaving.reason.value}", offsets
+                return f"disengaged pose {leaving.reason.value}"
             q_dis = leaving.nearest(reference).array
             if not checker.is_free(q_dis):
-                return "collision when disengaged", offsets
+                return "collision when disengaged"
             reference = q_dis
         if not above.reachable or not engaged.reachable:
             why = (above.reason or engaged.reason).value
-            return f"goal {why}", offsets
+            return f"goal {why}"
         best, best_d, failure = None, math.inf, "collision above the goal"
         for sol in above.solutions:
             same = [e for e in engaged.solutions if (e.elbow, e.heading) == (sol.elbow, sol.heading)]
@@ -169,8 +190,8 @@ class StepChecker:
             if d < best_d:
                 best, best_d = (sol.q, eng.q), d
         if best is None:
-            return failure, offsets
-        return (None if q_dis is None else tuple(float(v) for v in q_dis), best[0], best[1]), offsets
+            return failure
+        return (None if q_dis is None else tuple(float(v) for v in q_dis), best[0], best[1])
 
     def _solve(self, foot: Foot, carry: Carry, rel: tuple[RelativeFace, int], standoff: float) -> IKResult:
         key = (foot, carry, rel, standoff)
@@ -180,6 +201,18 @@ class StepChecker:
             self._ik[key] = solve_ik_docks(self.geometry, CANONICAL_ANCHOR, [target], base_foot=foot,
                                            carrying=carry, standoff=standoff)[0]
         return self._ik[key]
+
+    def _region(self, foot: Foot, carry: Carry, rel_s, rel_t) -> np.ndarray:
+        """The region of a relative step: the cells its three checkpoints' IK poses can touch."""
+        key = (foot, carry, rel_s, rel_t)
+        offsets = self._regions.get(key)
+        if offsets is None:
+            solved = [self._solve(foot, carry, rel_t, self.standoff), self._solve(foot, carry, rel_t, 0.0)]
+            if rel_s is not None:
+                solved.append(self._solve(foot, carry, rel_s, self.standoff))
+            offsets = self.region(np.concatenate([r.configurations for r in solved]), foot, carry)
+            self._regions[key] = offsets
+        return offsets
 
     def region(self, configs: np.ndarray, foot: Foot, carry: Carry) -> np.ndarray:
         """Canonical cells (K, 3) that the robot's parts can touch in any of ``configs``."""
@@ -219,3 +252,11 @@ class StepChecker:
             return verdict
         q_dis, q_above, q_eng = verdict
         return StepPlan(step.anchor, step.base_foot, step.source, step.target, step.carrying, q_dis, q_above, q_eng)
+
+
+_ROTATIONS = {d: Dock(Face((0, 0, 0), d), 0).rotation() for d in Direction}
+
+
+def _rotation(anchor: Face) -> np.ndarray:
+    """The rotation of a yaw-0 dock on ``anchor`` (canonical frame -> world)."""
+    return _ROTATIONS[anchor.direction]
