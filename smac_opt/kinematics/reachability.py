@@ -203,13 +203,22 @@ def _cached_map(geometry: InchwormGeometry, carry: Carry, base_foot: Foot, margi
     return ReachabilityMap(geometry, carry, base_foot, margin, tuple(steps), dt)
 
 
+def max_step_offset(geometry: InchwormGeometry, carry: Carry = Carry.BASE) -> int:
+    """The largest cell offset (on any axis) from the anchor's cell that a map for ``carry`` can
+    hold: the robot's straight-line reach (plus a block when carrying) in cells, plus one."""
+    ch = Chain.of(geometry, Foot.ONE)
+    reach = math.hypot(ch.a, ch.offset) + ch.b + ch.c + math.hypot(ch.d, ch.offset)
+    reach += geometry.block_side if carry is not Carry.NONE else 0.0
+    return int(math.ceil(reach / geometry.block_side)) + 1
+
+
 def _candidate_faces(geometry: InchwormGeometry, carry: Carry, base_foot: Foot) -> list[RelativeFace]:
     """Faces within the robot's straight-line reach that do not contradict the anchored premise."""
     ch = Chain.of(geometry, base_foot)
     L = geometry.block_side
     reach = math.hypot(ch.a, ch.offset) + ch.b + ch.c + math.hypot(ch.d, ch.offset)
     reach += L if carry is not Carry.NONE else 0.0
-    n = int(math.ceil(reach / L)) + 1
+    n = max_step_offset(geometry, carry)
     rng = np.arange(-n, n + 1)
     cells = np.stack(np.meshgrid(rng, rng, rng, indexing="ij"), -1).reshape(-1, 3)
     anchor_half = _half_centre(CANONICAL_ANCHOR.face)

@@ -123,6 +123,14 @@ class FaceGraph:
         out[inside] |= grid[tuple(rel[inside].T)]
         return out
 
+    def occupancy(self, pad: int) -> Occupancy:
+        """`occupied` as a padded array over the floor and the blocks, ``pad`` cells beyond them
+        on every side (built once per graph and pad)."""
+        cache = self.__dict__.setdefault("_occupancies", {})
+        if pad not in cache:
+            cache[pad] = Occupancy(self, pad)
+        return cache[pad]
+
     def steps(self, anchor: Face, geometry, *, base_foot: Foot = Foot.ONE,
               carrying: Carry = Carry.NONE) -> tuple[Face, ...]:
         """Faces of this graph one step from ``anchor``: the map's clear targets that are nodes."""
@@ -136,6 +144,98 @@ class FaceGraph:
     def _keys(self) -> frozenset:
         """The nodes as plain (x, y, z, direction) tuples: cheaper to probe than `Face` objects."""
         return frozenset((*f.cell, f.direction) for f in self._faces)
+
+    def index(self, pad: int) -> FaceIndex:
+        """The nodes as a `FaceIndex` with ``pad`` cells of margin (built once per graph and pad)."""
+        cache = self.__dict__.setdefault("_indices", {})
+        if pad not in cache:
+            cache[pad] = FaceIndex(self._keys, pad)
+        return cache[pad]
+
+
+class Occupancy:
+    """A graph's `FaceGraph.occupied` over a padded box, as a flat array: the cells around an
+    anchor are one gather (`around`)."""
+
+    def __init__(self, graph: FaceGraph, pad: int):
+        f = graph.floor
+        lo, hi = np.array([f.x0, f.y0, -1]), np.array([f.x1, f.y1, 0])
+        if graph.structure is not None:
+            a, b = graph.structure.bounding_box
+            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+        self.pad = pad
+        self.lo = lo - pad
+        shape = hi + pad + 1 - self.lo
+        box = np.zeros(tuple(shape), dtype=bool)
+        box[:, :, :-self.lo[2]] = True  # the ground, z < 0
+        if graph.structure is not None:
+            at = np.asarray(graph.structure.origin) - self.lo
+            grid = graph.structure.grid
+            box[at[0]:at[0] + grid.shape[0], at[1]:at[1] + grid.shape[1], at[2]:at[2] + grid.shape[2]] = grid
+        self.flat = box.ravel()
+        self.strides = np.array([shape[1] * shape[2], shape[2], 1], dtype=np.int64)
+
+    def around(self, cell, offsets: np.ndarray) -> np.ndarray:
+        """`FaceGraph.occupied` of ``cell + offsets`` for offsets within ``pad`` cells of a face's cell."""
+        (x, y, z), (sx, sy, _), (lx, ly, lz) = cell, self.strides, self.lo
+        return self.flat[(x - lx) * sx + (y - ly) * sy + (z - lz) + offsets @ self.strides]
+
+
+class FaceIndex:
+    """Faces as integer ids, flat indices into a padded (x, y, z, direction) array that marks the
+    graph's nodes, so one gather finds which of a stance's step targets are nodes.
+
+    Any face within ``pad`` cells of a node has an id; `step_table` gives, per anchor direction,
+    the id offsets of the step targets with their half-centre offsets and lengths.
+    """
+
+    def __init__(self, keys, pad: int):
+        arr = np.array([(x, y, z, int(d)) for x, y, z, d in keys], dtype=np.int64).reshape(-1, 4)
+        lo = arr[:, :3].min(axis=0) - pad if len(arr) else np.zeros(3, np.int64)
+        shape = (arr[:, :3].max(axis=0) + pad + 1 - lo) if len(arr) else np.ones(3, np.int64)
+        self.lo = lo
+        self.strides = np.array([shape[1] * shape[2] * 6, shape[2] * 6, 6], dtype=np.int64)
+        self.nodes = np.zeros(int(np.prod(shape)) * 6, dtype=bool)
+        self.nodes[(arr[:, :3] - lo) @ self.strides + arr[:, 3]] = True
+        self._faces: dict[int, Face] = {}
+        self._tables: dict = {}
+
+    def id(self, face: Face) -> int:
+        (x, y, z), (sx, sy, sz), (lx, ly, lz) = face.cell, self.strides, self.lo
+        return int((x - lx) * sx + (y - ly) * sy + (z - lz) * sz + face.direction)
+
+    def face(self, i: int) -> Face:
+        f = self._faces.get(i)
+        if f is None:
+            sx, sy, sz = (int(v) for v in self.strides)
+            lx, ly, lz = (int(v) for v in self.lo)
+            f = Face((i // sx + lx, i % sx // sy + ly, i % sy // sz + lz), Direction(i % 6))
+            self._faces[i] = f
+        return f
+
+    def step_table(self, geometry, carrying: Carry, base_foot: Foot, direction: Direction):
+        """For an anchor facing ``direction``: (id offsets (K,) from the anchor's cell id, target
+        half-centre offsets from the anchor's (K, 3), step lengths in block sides (K,)), in the
+        order of `FaceGraph.steps`."""
+        key = (geometry, carrying, base_foot, direction)
+        table = self._tables.get(key)
+        if table is None:
+            cells, dirs, half, length = _step_arrays(geometry, carrying, base_foot, direction)
+            table = (cells @ self.strides + dirs, half, length)
+            self._tables[key] = table
+        return table
+
+
+@lru_cache(maxsize=256)
+def _step_arrays(geometry, carrying: Carry, base_foot: Foot, direction: Direction):
+    """`_step_offsets` as arrays: cell offsets, target directions, target half-centre offsets from
+    the anchor face's, and the Manhattan distance between the face centres (block sides)."""
+    steps = _step_offsets(geometry, carrying, base_foot, direction)
+    cells = np.array([c for c, _ in steps], dtype=np.int64).reshape(-1, 3)
+    dirs = np.array([int(d) for _, d in steps], dtype=np.int64)
+    vectors = np.array([d.vector for _, d in steps], dtype=np.int64).reshape(-1, 3)
+    half = 2 * cells + vectors - np.asarray(direction.vector, dtype=np.int64)
+    return cells, dirs, half, np.abs(half).sum(axis=1) / 2.0
 
 
 @lru_cache(maxsize=256)

@@ -28,10 +28,12 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Carry, Foot
+from ..kinematics.reachability import max_step_offset
 from ..lattice import Face, Structure
 from .facegraph import FaceGraph, _step_offsets
 from ..site import FloorExtent
@@ -94,6 +96,7 @@ class FaceStar:
         self.geometry = geometry or InchwormGeometry.paper()
         self.cost = cost
         self.checker = StepChecker(self.graph, self.geometry, standoff=standoff, margin=margin)
+        self._pad = max_step_offset(self.geometry)
 
     def update(self, graph: FaceGraph) -> None:
         """Search ``graph`` from now on (the structure changed), keeping the caches."""
@@ -129,11 +132,17 @@ class FaceStar:
             goal_foot = carrying_foot.other
         prechecked = start == goal
         scale = (1.0 if self.cost == "inching" else self._longest_step(start_foot, carrying_foot)) / weight
+        index = g.index(self._pad)
+        nodes, face = index.nodes, index.face
+        goal_id, goal_half = index.id(goal), _half_centre(goal)
+        blocked_ids = {index.id(f) for f in blocked if f in g}
         counter = itertools.count()
-        # heap entries: (f, -g, tie, g, state, parent key, step to check); state = (source, anchor, base_foot).
-        # Among equal f the deepest state goes first: many footstep orders tie, and this finishes one.
-        heap: list = [(face_distance(start, goal) / scale, 0.0, next(counter), 0.0,
-                       (start_source, start, start_foot), None, None)]
+        # Search states are (source id, anchor id, anchored foot), ids from the graph's FaceIndex.
+        # Heap entries: (f, -g, tie, g, state, parent state, step to check as (anchor, foot, source,
+        # target, carry)). Among equal f the deepest state goes first: many footstep orders tie,
+        # and this finishes one.
+        start_state = (-1 if start_source is None else index.id(start_source), index.id(start), start_foot)
+        heap: list = [(face_distance(start, goal) / scale, 0.0, next(counter), 0.0, start_state, None, None)]
         closed: dict = {}
         expansions = 0
         rejected: dict[str, int] = {}
@@ -143,14 +152,16 @@ class FaceStar:
                 continue
             if step is not None:  # lazy check of the step that leads into this state
                 prev_q = closed[parent][1].q_engaged if closed[parent][1] is not None else None
-                plan = self.checker.check(step, prev_q)
+                a, base_foot, src, tgt, carry = step
+                plan = self.checker.check(StepQuery(face(a), base_foot, None if src < 0 else face(src), face(tgt),
+                                                    carry), prev_q)
                 if isinstance(plan, str):
                     rejected[plan] = rejected.get(plan, 0) + 1
                     continue
                 step = plan
             closed[state] = (parent, step)
             source, anchor, foot = state
-            if anchor == goal and (goal_foot is None or foot is goal_foot):
+            if anchor == goal_id and (goal_foot is None or foot is goal_foot):
                 return self._result(start, goal, closed, state, cost, expansions, checks0, hits0, t0)
             expansions += 1
             if expansions > max_expansions:
@@ -161,17 +172,22 @@ class FaceStar:
             # the foot that is not anchored swings next, from its own face (or from the air at the start)
             mover = foot.other
             carry = _carry(carrying_foot, mover)
-            for target in g.steps(anchor, self.geometry, base_foot=foot, carrying=carry):
-                if target == source or target in blocked or target == anchor:
+            anchor_face = face(anchor)
+            offsets, half, length = index.step_table(self.geometry, carry, foot, anchor_face.direction)
+            targets = offsets + (anchor - anchor % 6)
+            hits = np.flatnonzero(nodes[targets])
+            if not hits.size:
+                continue
+            to_goal = np.abs(half[hits] + (_half_centre(anchor_face) - goal_half)).sum(axis=1) / 2.0 / scale
+            step_costs = np.ones(hits.size) if self.cost == "steps" else np.maximum(1.0, length[hits])
+            for target, step_cost, h in zip(targets[hits].tolist(), step_costs.tolist(), to_goal.tolist()):
+                if target == source or target in blocked_ids or target == anchor:
                     continue
                 nxt = (anchor, target, mover)
                 if nxt in closed:
                     continue
-                step_cost = 1.0 if self.cost == "steps" else max(1.0, face_distance(anchor, target))
                 g2 = cost + step_cost
-                query = StepQuery(anchor, foot, source, target, carry)
-                heapq.heappush(heap, (g2 + face_distance(target, goal) / scale, -g2, next(counter), g2, nxt, state,
-                                      query))
+                heapq.heappush(heap, (g2 + h, -g2, next(counter), g2, nxt, state, (anchor, foot, source, target, carry)))
         reasons = ", ".join(f"{n} {why}" for why, n in sorted(rejected.items(), key=lambda kv: -kv[1]))
         limit = f" after {max_expansions} expansions" if expansions > max_expansions else ""
         raise NoPathError(f"no path from {start} to {goal}{limit}: {expansions} stances explored"
@@ -213,6 +229,11 @@ class FaceStar:
                 for delta, dd in _step_offsets(self.geometry, _carry(carrying_foot, foot.other), foot, d):
                     longest = max(longest, face_distance(anchor, Face(delta, dd)))
         return longest
+
+
+def _half_centre(face: Face) -> np.ndarray:
+    """Face centre in half block sides: 2 * cell + 1 + normal (integers)."""
+    return 2 * np.asarray(face.cell, dtype=np.int64) + 1 + np.asarray(face.direction.vector, dtype=np.int64)
 
 
 def _carry(carrying_foot: Foot | None, mover: Foot) -> Carry:

@@ -37,6 +37,9 @@ from ..lattice import Direction, Face
 from .facegraph import FaceGraph
 
 Q = tuple[float, float, float, float, float]
+REGION_PAD = 8
+"""Cells: a step's region within this many cells of its anchor is read from the graph's padded
+occupancy array (the paper robot's regions reach 5 cells); a farther one cell by cell."""
 
 
 @dataclass(frozen=True)
@@ -121,6 +124,8 @@ class StepChecker:
             foot, carry, rel_s, rel_t, _ = key
             turned = self._region(foot, carry, rel_s, rel_t) @ _rotation(anchor).T
             self._rotated[key, anchor.direction] = turned
+        if len(turned) and np.abs(turned).max() <= REGION_PAD:
+            return self.graph.occupancy(REGION_PAD).around(anchor.cell, turned).tobytes()
         return self.graph.occupied(turned + anchor.cell).tobytes()
 
     def forbid(self, step: StepQuery | StepPlan, q_current: np.ndarray | None, reason: str) -> None:
