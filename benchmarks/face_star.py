@@ -3,9 +3,11 @@
     python benchmarks/face_star.py [--queries N] [--seed S]
 
 For each structure: Face* queries between random standable faces (seeded),
-queries per second and p50/p95 latency (footsteps only, no motions); then
-on the pyramid, a traverse with full motions: ms per novel OMPL transition
-and the hit rates of the step-check and motion caches.
+queries per second and p50/p95/p99 latency (footsteps only, no motions),
+first cold (every step check new) and then the same queries again warm (the
+step checks cached, so the figure is the search itself); then on the
+pyramid, a traverse with full motions: ms per novel OMPL transition and the
+hit rates of the step-check and motion caches.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ STRUCTURES = {
     "plane 10x10": lambda: structures.plane(10, 10),
     "pyramid-316": structures.pyramid,
     "hollow cube 20^3": lambda: structures.cube(20, hollow=True),
+    "pyramid-11324": lambda: structures.pyramid(base=38, steps=19),
     "pyramid-17116": lambda: structures.pyramid(base=44, steps=22),
 }
 
@@ -44,20 +47,24 @@ def queries(name: str, n: int, rng: np.random.Generator) -> None:
     faces = sorted(tops.values())
     for foot in (Foot.ONE, Foot.TWO):  # build the cached reachability maps outside the timing
         reachability_map(fs.geometry, base_foot=foot)
-    times, steps, failed = [], [], 0
-    for _ in range(n):
-        a, b = (faces[i] for i in rng.choice(len(faces), size=2, replace=False))
-        t = time.perf_counter()
-        try:
-            steps.append(fs.path(a, b).inching)
-        except NoPathError:
-            failed += 1
-        times.append(time.perf_counter() - t)
-    ms = np.array(times) * 1e3
+    pairs = [tuple(faces[i] for i in rng.choice(len(faces), size=2, replace=False)) for _ in range(n)]
+    figures = []
+    for run in ("cold", "warm"):
+        times, steps, failed = [], [], 0
+        for a, b in pairs:
+            t = time.perf_counter()
+            try:
+                steps.append(fs.path(a, b).inching)
+            except NoPathError:
+                failed += 1
+            times.append(time.perf_counter() - t)
+        ms = np.array(times) * 1e3
+        p50, p95, p99 = np.percentile(ms, [50, 95, 99])
+        figures.append(f"{run} {n / ms.sum() * 1e3:6.1f} q/s p50 {p50:6.1f} p95 {p95:7.1f} p99 {p99:7.1f} ms")
     print(f"{name:18s} {len(s):6d} blocks {len(fs.graph):6d} faces (graph {build:5.2f} s) | "
-          f"{n / ms.sum() * 1e3:7.1f} queries/s, p50 {np.percentile(ms, 50):7.1f} ms, "
-          f"p95 {np.percentile(ms, 95):7.1f} ms | mean {np.mean(steps) if steps else 0:.1f} steps, {failed} no path | "
-          f"check cache {fs.checker.cache_hits / max(fs.checker.checks, 1):.0%}")
+          + " | ".join(figures)
+          + f" | mean {np.mean(steps) if steps else 0:.1f} steps, {failed} no path | "
+          f"check cache {fs.checker.cache_hits / max(fs.checker.checks, 1):.0%}", flush=True)
 
 
 def exhaustive_no_path() -> None:

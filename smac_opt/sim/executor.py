@@ -187,7 +187,6 @@ class Simulation:
         self.events: list[dict] = []
         self._signals: dict = {}
         self._change = self.env.event()
-        self._hops_cache: dict | None = None
         self.failure: str | None = None
         self.nav_wall_s = 0.0
         self.finished_at = 0.0
@@ -282,7 +281,7 @@ class Simulation:
             self.log(None, "fed", block=b, cell=list(cell))
             feed_block = (col[0], col[1], -1)  # the floor block under the feed tells everyone
             if feed_block in self.network.graph:
-                self.network.flood(feed_block)
+                self.network.announce(feed_block, self.home)
             due = self.env.now + self.config.feed_interval_s
             yield self.signal(("taken", b, cell))
         self._feeding.discard(col)
@@ -369,17 +368,16 @@ class Simulation:
         With no route (that block, or every way to the home, offline) the robot goes on with the
         task it has, without the update."""
         r = ctx.robot
-        hops = self._hops(r.face.cell)
+        hops = self.network.hops_from(self.home, r.face.cell)
         if hops is None:
             self.log(r.id, "no-update", block=list(r.face.cell), why="no network route to the home block")
             return True
-        latency = 0.0
-        for _ in range(2 * hops):  # query there, reply back, one hop at a time
+        latency, sends = 0.0, []
+        for _ in range(2 * hops):  # query there, reply back, one hop at a time; a lost message is resent
             tries = 1 if self.faults.message_loss == 0 else int(self.rng.geometric(1 - self.faults.message_loss))
             latency += tries * self.config.network.hop_latency_s
-        links = self.network.graph.number_of_edges()
-        self.network.messages += 2 * 2 * links  # two floods: every block repeats once on each shared face
-        self.network.bytes += 2 * 2 * links * self.config.network.packet_bytes
+            sends.append(tries)
+        self.network.route(r.face.cell, self.home, sends)
         yield self.env.timeout(latency)
         return True
 
@@ -754,7 +752,6 @@ class Simulation:
                 self.fire(("round built", k))
         self.work.add(cell)
         self.network.add_block(cell)
-        self._hops_cache = None
         self.fire(("placed", cell))
         self._changed()
         self.log(robot.id, "placed", purpose="build", **data)
@@ -763,10 +760,10 @@ class Simulation:
         self.env.process(self._announce(cell))
 
     def _announce(self, cell: Cell):
-        """The new block floods its arrival to the home block; it turns green when the home answers."""
-        delivery = yield self.network.flood(cell)
-        if self.home in delivery.arrival:
-            yield self.env.timeout(delivery.arrival[self.home] - delivery.sent_at)
+        """The new block floods its arrival; it turns green when the home block's answer is back."""
+        hops = self.network.announce(cell, self.home)
+        if hops is not None:
+            yield self.env.timeout(2 * hops * self.config.network.hop_latency_s)
         if self.network.led.get(cell) is Led.WAITING:
             self.network.led[cell] = Led.INCORPORATED
 
@@ -786,11 +783,6 @@ class Simulation:
                     and not self.network.failed_seen_by(n):
                 self.network.led[n] = Led.INCORPORATED
         self.log(None, "removal-reported", cell=list(cell), by=[list(n) for n in around])
-
-    def _hops(self, cell: Cell) -> int | None:
-        if self._hops_cache is None:
-            self._hops_cache = self.network.distances_from(self.home)
-        return self._hops_cache.get(cell)
 
     # ---- faults ------------------------------------------------------------------------------------
     def _stop_robot(self, robot_id: int, at: float):
@@ -883,7 +875,6 @@ class Simulation:
             self.log(None, "fault-skipped", cell=list(cell), why="no block there")
             return
         self.network.fail(cell)
-        self._hops_cache = None
         self.log(None, "block-offline", cell=list(cell))
         self.network.start_heartbeats(list(self.network.graph.neighbors(cell)), until_declared=cell)
         self.env.process(self._await_detection(cell))
@@ -984,7 +975,6 @@ class Simulation:
         self.network.remove_block(t.cell)
         if t.seq >= 0:
             self.env.process(self._report_removal(t.cell, neighbours))
-        self._hops_cache = None
         del self.placed_at[t.cell]
         self._attached_on.pop(t.cell, None)
         if t.seq < 0:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..formats import atomic_write
 
@@ -41,6 +41,9 @@ class SimResult:
     events: tuple[dict, ...]
     scaffold_placed: int = 0
     scaffold_removed: int = 0
+    messages_by_kind: dict = field(default_factory=dict)
+    """Messages by kind: ``query`` (routed to the home block and back), ``announcement`` (floods),
+    ``heartbeat`` (neighbour polls)."""
 
     @property
     def ratio_to_lower_bound(self) -> float:
@@ -54,7 +57,8 @@ class SimResult:
                 "bytes": self.bytes, "lower_bound_s": self.lower_bound_s,
                 "ratio_to_lower_bound": self.ratio_to_lower_bound, "violations": list(self.violations),
                 "planner_wall_s": self.planner_wall_s, "wall_s": self.wall_s,
-                "scaffold_placed": self.scaffold_placed, "scaffold_removed": self.scaffold_removed}
+                "scaffold_placed": self.scaffold_placed, "scaffold_removed": self.scaffold_removed,
+                "messages_by_kind": dict(self.messages_by_kind)}
 
     def write_events(self, path: str | os.PathLike) -> None:
         """The event log as JSON Lines, written atomically."""
@@ -75,7 +79,7 @@ class SimResult:
                    lower_bound_s(required, len(sim.robots), engage_s=c.engage_s, disengage_s=c.disengage_s,
                                  feed_interval_s=c.feed_interval_s),
                    tuple(sim.violations), sim.plan.wall_time + sim.nav_wall_s, wall_s,
-                   tuple(sim.events), *_scaffold_counts(sim))
+                   tuple(sim.events), *_scaffold_counts(sim), dict(sorted(sim.network.sent.items())))
 
 
 def _scaffold_counts(sim) -> tuple[int, int]:

@@ -9,6 +9,12 @@ every block polls its neighbours each ``heartbeat_period_s``; a neighbour
 silent for ``heartbeat_timeout_s`` is reported failed and the poller's LEDs
 flash red.
 
+Queries travel one route: from the asking block down the hop gradient to
+the home block, and the reply back (`hops_from` keeps each gradient up to
+date as blocks join, in time proportional to the blocks whose distance
+changes). Announcements are floods, as in the paper; `announce` counts a
+flood's messages and its hops to the home without stepping through it.
+
 Time is simulated seconds on a SimPy environment, deterministic for a
 given sequence of calls.
 """
@@ -17,6 +23,7 @@ from __future__ import annotations
 
 import enum
 import logging
+from collections import Counter
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -100,8 +107,11 @@ class BlockNetwork:
         self.led: dict[Cell, Led] = {c: Led.INCORPORATED for c in cells}
         self.messages = 0
         self.bytes = 0
+        self.sent: Counter[str] = Counter()   # messages by kind: query, announcement, heartbeat
         self._declared: set[tuple[Cell, Cell]] = set()
         self._declared_events: dict[Cell, simpy.Event] = {}
+        self._fields: dict[Cell, dict[Cell, int]] = {}   # origin -> hops of every block it reaches
+        self._components: _Components | None = None       # while every block is online
 
     # ---- structure changes ----------------------------------------------------
     def add_block(self, cell: Cell) -> None:
@@ -112,6 +122,10 @@ class BlockNetwork:
         self.graph.add_edges_from((cell, n) for d in DIRECTIONS if (n := offset(cell, d)) in self.graph)
         self.online[cell] = True
         self.led[cell] = Led.WAITING
+        for field_ in self._fields.values():
+            _relax(self.graph, self.online, field_, cell)
+        if self._components is not None:
+            self._components.add(cell, list(self.graph.neighbors(cell)))
 
     def remove_block(self, cell: Cell) -> None:
         """A block is taken out of the structure. Its neighbours forget it: one that saw it fail
@@ -122,6 +136,7 @@ class BlockNetwork:
         del self.online[cell], self.led[cell]
         self._declared = {(a, b) for a, b in self._declared if cell not in (a, b)}
         self._declared_events.pop(cell, None)
+        self._forget_routes()
         for n in neighbours:
             if self.led[n] is Led.NEIGHBOUR_FAILED and not self.failed_seen_by(n):
                 self.led[n] = Led.INCORPORATED
@@ -130,6 +145,12 @@ class BlockNetwork:
         """The block stops answering (dead battery, fault, removal)."""
         self._require(cell)
         self.online[cell] = False
+        self._forget_routes()
+
+    def _forget_routes(self) -> None:
+        """Blocks left or went offline: gradients and components are recomputed when next asked."""
+        self._fields.clear()
+        self._components = None
 
     # ---- flooding ----------------------------------------------------------------
     def flood(self, origin: Cell) -> simpy.Process:
@@ -148,8 +169,7 @@ class BlockNetwork:
             heard: list[Cell] = []
             for cell in frontier:
                 for n in self.graph.neighbors(cell):
-                    self.messages += 1
-                    self.bytes += self.config.packet_bytes
+                    self._count("announcement", 1)
                     if self.online[n] and n not in delivery.hops and n not in heard:
                         heard.append(n)
             if not heard:
@@ -173,6 +193,51 @@ class BlockNetwork:
         """Hops from ``home`` to every block reachable over online blocks (breadth first)."""
         online = self.graph.subgraph(c for c, up in self.online.items() if up)
         return dict(nx.single_source_shortest_path_length(online, home)) if home in online else {}
+
+    def hops_from(self, origin: Cell, cell: Cell) -> int | None:
+        """Hops from ``origin`` to ``cell`` over online blocks (None: no route). The gradient from
+        ``origin`` is kept and updated as blocks join, so asking again costs a lookup."""
+        field_ = self._fields.get(origin)
+        if field_ is None:
+            field_ = self._fields[origin] = {}
+            if self.online.get(origin):
+                field_[origin] = 0
+                _relax(self.graph, self.online, field_, origin)
+        return field_.get(cell)
+
+    def route(self, a: Cell, b: Cell, tries=None) -> int | None:
+        """Send a query from ``a`` to ``b`` and the reply back along the hop gradient; counts the
+        messages (``tries``: sends per hop, one list entry per hop there and back, default one each).
+        Returns the hops one way, or None when there is no route."""
+        hops = self.hops_from(b, a)
+        if hops is None:
+            return None
+        self._count("query", 2 * hops if tries is None else sum(tries))
+        return hops
+
+    def announce(self, origin: Cell, home: Cell) -> int | None:
+        """Count the messages of a flood from ``origin`` (as `flood` sends them: every block it reaches
+        repeats it once on each of its faces) without stepping through it; returns its hops to
+        ``home`` (None: it does not get there)."""
+        self._require(origin)
+        if all(self.online.values()):
+            if self._components is None:
+                self._components = _Components(self.graph)
+            sends = 2 * self._components.edges_with(origin)
+        else:
+            reached = {origin}
+            frontier = [origin]
+            while frontier:
+                frontier = [n for c in frontier for n in self.graph.neighbors(c)
+                            if self.online[n] and n not in reached and not reached.add(n)]
+            sends = sum(self.graph.degree(c) for c in reached)
+        self._count("announcement", sends)
+        return self.hops_from(home, origin)
+
+    def _count(self, kind: str, messages: int) -> None:
+        self.messages += messages
+        self.bytes += messages * self.config.packet_bytes
+        self.sent[kind] += messages
 
     def latency(self, a: Cell, b: Cell) -> float:
         """Seconds for a flooded message from ``a`` to reach ``b``."""
@@ -202,8 +267,7 @@ class BlockNetwork:
             if not self.online.get(cell):  # failed, or taken out
                 return
             neighbours = sorted(self.graph.neighbors(cell))
-            self.messages += len(neighbours)
-            self.bytes += len(neighbours) * self.config.packet_bytes
+            self._count("heartbeat", len(neighbours))
             silent = [n for n in neighbours if not self.online[n] and (cell, n) not in self._declared]
             if silent:
                 yield self.env.timeout(self.config.heartbeat_timeout_s)
@@ -218,3 +282,61 @@ class BlockNetwork:
     def _require(self, cell: Cell) -> None:
         if cell not in self.graph:
             raise InvalidInputError(f"no block at {list(cell)}")
+
+
+def _relax(graph: nx.Graph, online: dict[Cell, bool], field_: dict[Cell, int], cell: Cell) -> None:
+    """Bring the hop field ``field_`` up to date after ``cell`` joined (or was seeded): give it its
+    distance from its neighbours', then shorten the distances it shortens, breadth first."""
+    if not online.get(cell):
+        return
+    if cell not in field_:
+        known = [field_[n] for n in graph.neighbors(cell) if n in field_]
+        if not known:
+            return
+        field_[cell] = min(known) + 1
+    frontier = [cell]
+    while frontier:
+        nxt = []
+        for c in frontier:
+            d = field_[c] + 1
+            for n in graph.neighbors(c):
+                if online[n] and field_.get(n, d + 1) > d:
+                    field_[n] = d
+                    nxt.append(n)
+        frontier = nxt
+
+
+class _Components:
+    """Connected components of an all-online network and the links inside each (union-find)."""
+
+    def __init__(self, graph: nx.Graph):
+        self._parent: dict[Cell, Cell] = {}
+        self._edges: dict[Cell, int] = {}
+        for cell in graph.nodes:
+            self._parent[cell], self._edges[cell] = cell, 0
+        for a, b in graph.edges:
+            self._union(a, b, 1)
+
+    def add(self, cell: Cell, neighbours: list[Cell]) -> None:
+        self._parent[cell], self._edges[cell] = cell, 0
+        for n in neighbours:
+            self._union(cell, n, 1)
+
+    def edges_with(self, cell: Cell) -> int:
+        """Links in the component of ``cell``."""
+        return self._edges[self._find(cell)]
+
+    def _find(self, cell: Cell) -> Cell:
+        root = cell
+        while self._parent[root] != root:
+            root = self._parent[root]
+        while self._parent[cell] != root:
+            self._parent[cell], cell = root, self._parent[cell]
+        return root
+
+    def _union(self, a: Cell, b: Cell, links: int) -> None:
+        ra, rb = self._find(a), self._find(b)
+        if ra != rb:
+            self._parent[rb] = ra
+            self._edges[ra] += self._edges.pop(rb)
+        self._edges[ra] += links
