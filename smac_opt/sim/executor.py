@@ -131,6 +131,7 @@ class Robot:
     failed_steps: int = 0
     ferried: int = 0
     waiting_for: str = ""
+    awaits: tuple[int, Cell] | None = None   # the block it waits to see set down, and where
     stuck: bool = False               # it waits for something another robot or the operator does
     blocked_by: Face | None = None    # the face, another robot's, it waits to have free
     can_give_way: bool = False        # it waits where it may walk aside for a while (`_give_way`)
@@ -252,6 +253,11 @@ class Simulation:
             self.env.process(self._block_offline(cell, at))
         try:
             self.env.run()
+            # nothing left to happen while robots still wait: a wait-for cycle; ask one to step aside
+            while self.failure is None and not all(r.done for r in self.robots if r.alive) \
+                    and self._breaks < MAX_DEADLOCK_BREAKS and (self._take_instead() or self._break_deadlock()):
+                self._breaks += 1
+                self.env.run()
         except LedgerError as exc:
             self.failure = f"t={self.env.now:.1f} s: {exc}"
         if self.failure is None and not all(r.done for r in self.robots if r.alive):
@@ -413,11 +419,13 @@ class Simulation:
         while (key := next((k for k in self._requirements(r.task) if not self.signal(k).triggered), None)):
             # r.task, not t: a block it waits for may have been swapped for another (`_swap`)
             r.waiting_for = f"{key[0]} {' '.join(str(list(v)) if isinstance(v, tuple) else str(v) for v in key[1:])}"
+            r.awaits = key[1:] if key[0] == "lies" else None
             if r.carrying is None and r.tasks and r.tasks[0].seq < t.seq:
                 ctx.set_aside = True
                 return False
             r.wake = self.env.event()
             yield from self._waiting(r, self.signal(key) | r.wake)
+            r.awaits = None
         while not self._stance_free(r):
             r.waiting_for = f"face {t.stance} (robot {self.docked[t.stance]} stands there)"
             yield from self._waiting(r, self._change, blocked_by=t.stance)
@@ -474,6 +482,23 @@ class Simulation:
         if asks:
             self._changed()
         return bool(asks)
+
+    def _take_instead(self) -> bool:
+        """At rest in a wait-for cycle: a robot waiting for its block to be set down where another
+        block lies, one no robot is taking, takes that one (blocks are alike until picked); the
+        block it waited for goes to the robot that was to take the other (`_swap`). The usual
+        case: the block a stopped robot held, fed again ahead of the rest, while the robot at the
+        feed waits for the next block and its heir waits for the feed stance."""
+        for r in self.robots:
+            if r.alive and not r.done and r.awaits is not None:
+                block, cell = r.awaits
+                lying = self.ledger.loose.get(cell)
+                if lying is not None and lying != block and cell not in self._picking:
+                    self._swap(lying, block)
+                    self.log(r.id, "took-instead", block=lying, of=block, cell=list(cell))
+                    self._changed()
+                    return True
+        return False
 
     def _undock(self, face: Face | None, robot: Robot) -> None:
         if face is not None and self.docked.get(face) == robot.id:
@@ -1006,8 +1031,11 @@ class Simulation:
                 self._swap(lying, t.block)
                 self.log(r.id, "took-instead", block=lying, of=t.block, cell=list(t.cell))
                 return r.task
-            r.waiting_for = f"block {t.block} to be set down at {list(t.cell)}"
+            r.waiting_for, r.awaits = f"block {t.block} to be set down at {list(t.cell)}", (t.block, t.cell)
             yield from self._waiting(r, self.signal(key) | self._change, give_way=False)
+            r.awaits = None
+            if r.task.block != t.block:  # it took another block instead (`_take_instead`)
+                return r.task
         return t
 
     def _swap(self, a: int, b: int) -> None:

@@ -88,16 +88,16 @@ def test_a_relay_stopped_between_hand_offs_completes():
     assert taken["cell"] == left["cell"] and taken["robot"] != pick["robot"]
 
 
-@pytest.mark.xfail(strict=True, reason="library bug: a relay stopped holding a relayed block later in the "
-                   "build deadlocks: the refed block lies at the feed, the heir waits for the feed stance, "
-                   "the feeder robot stands there waiting for the next block, which cannot be fed")
 def test_a_relay_stopped_holding_a_block_later_in_the_build_completes():
-    plan, _, relays = brigade()
+    _, _, relays = brigade()
     pick, _ = relays[5]
-    at = (pick["start"] + pick["t"]) / 2
-    r = simulate(plan, faults=Faults(robot_stops=((pick["robot"], at),)))
-    # what holds today: no rule is broken while it runs, and it ends with a named reason
-    assert not [v for v in replay(r.events).violations if "at the end" not in v]
-    assert r.success or r.failure.startswith("deadlock: ")
-    assert r.success, r.failure                       # fails today (the xfail): the deadlock
-    stopped_run(at, pick["robot"])
+    # the re-fed block lies at the feed, the heir waits for the feed stance, and the robot standing
+    # there waits for the next block, which cannot be fed: that robot takes the re-fed one instead
+    r, _ = stopped_run((pick["start"] + pick["t"]) / 2, pick["robot"])
+    assert any(e["event"] == "took-instead" for e in r.events)
+
+def test_a_stop_that_leaves_robots_waiting_for_each_other_at_rest_completes():
+    # robot 1 stops at 7,712 s (a relayed pick): the robots left wait for each other with nothing
+    # else to happen; a waiting robot takes the block lying where it waits instead of its own
+    r, _ = stopped_run(7712.0, 1)
+    assert r.success and any(e["event"] == "took-instead" for e in r.events)
