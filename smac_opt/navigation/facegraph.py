@@ -18,6 +18,8 @@ from collections.abc import Iterator
 from functools import cached_property, lru_cache
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from ..errors import InvalidInputError
 from ..kinematics import Dock, reachability_map
@@ -199,6 +201,8 @@ class FaceIndex:
         self.nodes[(arr[:, :3] - lo) @ self.strides + arr[:, 3]] = True
         self._faces: dict[int, Face] = {}
         self._tables: dict = {}
+        self._relaxed: dict = {}
+        self._fields: dict = {}
 
     def id(self, face: Face) -> int:
         (x, y, z), (sx, sy, sz), (lx, ly, lz) = face.cell, self.strides, self.lo
@@ -224,6 +228,52 @@ class FaceIndex:
             table = (cells @ self.strides + dirs, half, length)
             self._tables[key] = table
         return table
+
+
+    def distances_to(self, goal: Face, geometry, modes, *, unit_steps: bool = False) -> np.ndarray:
+        """Cost of the cheapest walk from every face id to ``goal`` when every step the maps put in
+        reach is allowed (no IK, collision or robot checks): a lower bound on any checked walk, so an
+        admissible and consistent Face* heuristic (inf: ``goal`` cannot be reached at all).
+        ``modes`` are the (carry, base foot) pairs a walk steps with; a step costs its length in
+        block sides, at least 1, or 1 with ``unit_steps``. Reverse Dijkstra (scipy) over the
+        relaxed step graph, both kept for this graph."""
+        key = (geometry, tuple(modes), unit_steps)
+        if key not in self._relaxed:
+            self._relaxed[key] = self._relaxed_graph(geometry, modes, unit_steps)
+        reverse, ids = self._relaxed[key]
+        found = self._fields.get((key, goal))
+        if found is None:
+            at = np.searchsorted(ids, self.id(goal))
+            dist = dijkstra(reverse, directed=True, indices=int(at))
+            found = np.full(len(self.nodes), np.inf)
+            found[ids] = dist
+            if len(self._fields) > 64:
+                self._fields.clear()
+            self._fields[key, goal] = found
+        return found
+
+    def _relaxed_graph(self, geometry, modes, unit_steps: bool):
+        """The step graph over the nodes with every mapped step allowed, reversed (CSR), and the node ids."""
+        ids = np.flatnonzero(self.nodes)
+        pos = np.full(len(self.nodes), -1, dtype=np.int64)
+        pos[ids] = np.arange(len(ids))
+        rows, cols, costs = [], [], []
+        for d in Direction:
+            anchors = ids[ids % 6 == int(d)]
+            for carry, foot in modes:
+                offsets, _, length = self.step_table(geometry, carry, foot, d)
+                targets = (anchors - int(d))[:, None] + offsets[None, :]
+                a, k = np.nonzero(self.nodes[targets])
+                rows.append(pos[targets[a, k]])          # reversed: target -> anchor
+                cols.append(pos[anchors[a]])
+                costs.append(np.ones(len(k)) if unit_steps else np.maximum(1.0, length[k]))
+        rows, cols, costs = (np.concatenate(x) for x in (rows, cols, costs))
+        order = np.lexsort((costs, cols, rows))            # one edge per pair, the cheapest
+        rows, cols, costs = rows[order], cols[order], costs[order]
+        first = np.ones(len(rows), dtype=bool)
+        first[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
+        n = len(ids)
+        return csr_matrix((costs[first], (rows[first], cols[first])), shape=(n, n)), ids
 
 
 @lru_cache(maxsize=256)

@@ -43,6 +43,10 @@ log = logging.getLogger(__name__)
 
 COSTS = ("inching", "steps")
 ENTERABLE_CHECK_AFTER = 100
+FIELD_AFTER = 200
+"""Expansions after which Face* starts over with a distance-field heuristic (`FaceIndex.distances_to`):
+far fewer expansions on long walks around or over the structure, at the cost of one reverse
+Dijkstra over the relaxed step graph (wasted on short searches)."""
 """Expansions after which Face* checks that some face can step onto the goal at all (cheap next to
 an exhaustive search, wasted on the many short searches that end sooner)."""
 
@@ -146,6 +150,8 @@ class FaceStar:
         closed: dict = {}
         expansions = 0
         rejected: dict[str, int] = {}
+        field = None      # the distance-field heuristic, once the search is long (FIELD_AFTER)
+        unreachable = False
         while heap:
             _, _, _, cost, state, parent, step = heapq.heappop(heap)
             if state in closed:
@@ -169,6 +175,15 @@ class FaceStar:
             if expansions == ENTERABLE_CHECK_AFTER and not prechecked:
                 self._require_enterable(goal, carrying_foot, blocked)  # a long search: is the goal isolated?
                 prechecked = True
+            if expansions == FIELD_AFTER and field is None:  # a long search: start over, better informed
+                modes = tuple((_carry(carrying_foot, f.other), f) for f in (Foot.ONE, Foot.TWO))
+                field = index.distances_to(goal, self.geometry, modes, unit_steps=self.cost == "steps")
+                if math.isinf(field[start_state[1]]):
+                    unreachable = True
+                    break
+                heap = [(field[start_state[1]] * weight, 0.0, next(counter), 0.0, start_state, None, None)]
+                closed = {}
+                continue
             # the foot that is not anchored swings next, from its own face (or from the air at the start)
             mover = foot.other
             carry = _carry(carrying_foot, mover)
@@ -178,18 +193,22 @@ class FaceStar:
             hits = np.flatnonzero(nodes[targets])
             if not hits.size:
                 continue
-            to_goal = np.abs(half[hits] + (_half_centre(anchor_face) - goal_half)).sum(axis=1) / 2.0 / scale
+            if field is None:
+                to_goal = np.abs(half[hits] + (_half_centre(anchor_face) - goal_half)).sum(axis=1) / 2.0 / scale
+            else:
+                to_goal = field[targets[hits]] * weight
             step_costs = np.ones(hits.size) if self.cost == "steps" else np.maximum(1.0, length[hits])
             for target, step_cost, h in zip(targets[hits].tolist(), step_costs.tolist(), to_goal.tolist()):
                 if target == source or target in blocked_ids or target == anchor:
                     continue
                 nxt = (anchor, target, mover)
-                if nxt in closed:
+                if nxt in closed or h == math.inf:
                     continue
                 g2 = cost + step_cost
                 heapq.heappush(heap, (g2 + h, -g2, next(counter), g2, nxt, state, (anchor, foot, source, target, carry)))
         reasons = ", ".join(f"{n} {why}" for why, n in sorted(rejected.items(), key=lambda kv: -kv[1]))
-        limit = f" after {max_expansions} expansions" if expansions > max_expansions else ""
+        limit = (f" after {max_expansions} expansions" if expansions > max_expansions
+                 else " (none, even with every step in reach allowed)" if unreachable else "")
         raise NoPathError(f"no path from {start} to {goal}{limit}: {expansions} stances explored"
                           + (f"; steps rejected: {reasons}" if reasons else "; no step leads on"))
 
