@@ -14,8 +14,10 @@ Cost: ``"inching"`` (default, the paper's) charges each step the Manhattan
 distance between the anchored and the new face centres in block sides, at
 least 1; ``"steps"`` charges 1 per step. The heuristic, the Manhattan
 distance from the lead face to the goal (divided by the longest possible
-step for ``"steps"``), is admissible and consistent for both. Checks are lazy: a step is checked when
-the search pops it, and checks are cached by local geometry.
+step for ``"steps"``), is admissible and consistent for both; a search that runs long starts over
+with a sharper one, the exact cost to the goal over every step in reach with no checks
+(`FIELD_AFTER`). Checks are lazy: a step is checked when the search pops it, and checks are
+cached by local geometry.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import numpy as np
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Carry, Foot
-from ..kinematics.reachability import max_step_offset
+from ..kinematics.reachability import _half_centre, max_step_offset
 from ..lattice import Face, Structure
 from .facegraph import FaceGraph, _step_offsets
 from ..site import FloorExtent
@@ -43,12 +45,12 @@ log = logging.getLogger(__name__)
 
 COSTS = ("inching", "steps")
 ENTERABLE_CHECK_AFTER = 100
-FIELD_AFTER = 200
-"""Expansions after which Face* starts over with a distance-field heuristic (`FaceIndex.distances_to`):
-far fewer expansions on long walks around or over the structure, at the cost of one reverse
-Dijkstra over the relaxed step graph (wasted on short searches)."""
 """Expansions after which Face* checks that some face can step onto the goal at all (cheap next to
 an exhaustive search, wasted on the many short searches that end sooner)."""
+FIELD_AFTER = 200
+"""Expansions after which Face* starts over with the distance-field heuristic (`FaceIndex.distances_to`):
+far fewer expansions on long walks around or over the structure, for one reverse Dijkstra over
+the relaxed step graph (tens of ms at 10^4 blocks), which short searches never pay."""
 
 
 def face_distance(a: Face, b: Face) -> float:
@@ -248,11 +250,6 @@ class FaceStar:
                 for delta, dd in _step_offsets(self.geometry, _carry(carrying_foot, foot.other), foot, d):
                     longest = max(longest, face_distance(anchor, Face(delta, dd)))
         return longest
-
-
-def _half_centre(face: Face) -> np.ndarray:
-    """Face centre in half block sides: 2 * cell + 1 + normal (integers)."""
-    return 2 * np.asarray(face.cell, dtype=np.int64) + 1 + np.asarray(face.direction.vector, dtype=np.int64)
 
 
 def _carry(carrying_foot: Foot | None, mover: Foot) -> Carry:

@@ -85,7 +85,7 @@ class StepChecker:
         self._ik: dict = {}
         self._relative: dict = {}     # (anchor direction, offset, face direction) -> relative dock
         self._regions: dict = {}      # (foot, carry, rel_s, rel_t) -> region offsets
-        self._rotated: dict = {}      # (key, anchor direction) -> region offsets turned onto the anchor
+        self._rotated: dict = {}      # (foot, carry, rel_s, rel_t, anchor direction) -> turned region
         self._verdicts: dict = {}     # key -> {occupancy of its region (bytes): verdict}
         self._forbidden: dict = {}    # key -> [(region offsets, occupancy, reason)] found by motion planning
         self.checks = 0
@@ -119,11 +119,11 @@ class StepChecker:
 
     def _occupancy(self, key, anchor: Face) -> bytes:
         """The occupancy of a relative step's region around ``anchor``, as a cache key."""
-        turned = self._rotated.get((key, anchor.direction))
+        step = key[:4]  # the region does not depend on the pose the step starts from
+        turned = self._rotated.get((step, anchor.direction))
         if turned is None:
-            foot, carry, rel_s, rel_t, _ = key
-            turned = self._region(foot, carry, rel_s, rel_t) @ _rotation(anchor).T
-            self._rotated[key, anchor.direction] = turned
+            turned = self._region(*step) @ _rotation(anchor).T
+            self._rotated[step, anchor.direction] = turned
         if len(turned) and np.abs(turned).max() <= REGION_PAD:
             return self.graph.occupancy(REGION_PAD).around(anchor.cell, turned).tobytes()
         return self.graph.occupied(turned + anchor.cell).tobytes()

@@ -189,11 +189,6 @@ class BlockNetwork:
         except (nx.NetworkXNoPath, nx.NodeNotFound):
             raise InvalidInputError(f"no online route from {list(a)} to {list(b)}") from None
 
-    def distances_from(self, home: Cell) -> dict[Cell, int]:
-        """Hops from ``home`` to every block reachable over online blocks (breadth first)."""
-        online = self.graph.subgraph(c for c, up in self.online.items() if up)
-        return dict(nx.single_source_shortest_path_length(online, home)) if home in online else {}
-
     def hops_from(self, origin: Cell, cell: Cell) -> int | None:
         """Hops from ``origin`` to ``cell`` over online blocks (None: no route). The gradient from
         ``origin`` is kept and updated as blocks join, so asking again costs a lookup."""
