@@ -1,6 +1,7 @@
 """Simulation speed: prints figures, asserts nothing (run by hand).
 
     python benchmarks/sim.py [--robots 1,2,4] [--timing paper,ompl]
+    python benchmarks/sim.py --scale 3176x8[,11324x16]
 
 Pyramid-316 (paper §V) planned and simulated with 1, 2 and 4 robots, with the paper's
 40 s-per-step timing and with planned OMPL motions (every step's joint motion planned and
@@ -8,17 +9,23 @@ timed). Per run: plan wall time, simulation wall time (Face* and motion planning
 the part spent in Face* queries and motions is shown on its own), simulated makespan, inching
 steps, logged events and SimPy events (every event the engine processed), and events per
 wall second of simulation (and per wall second outside Face* and motion planning: "w/o nav").
+
+``--scale BLOCKSxROBOTS,...``: larger stepped pyramids (the size is rounded to the nearest
+pyramid of 2-cell steps: 3176, 5860, 9732, 11324, 17116 ...), paper timing, graph divisions:
+plan and simulation wall time, events per second, the replay verdict, peak resident memory
+of the process so far, and messages per placed block by kind.
 """
 
 from __future__ import annotations
 
 import argparse
 import platform
+import resource
 import time
 
 from smac_opt import structures
 from smac_opt.planning import plan_construction
-from smac_opt.sim import SimConfig, Simulation
+from smac_opt.sim import SimConfig, Simulation, replay
 from smac_opt.site import Site
 
 
@@ -36,11 +43,36 @@ def counted_run(sim: Simulation):
     return result, processed[0]
 
 
+def scale_run(blocks: int, robots: int) -> None:
+    """Plan and simulate the stepped pyramid nearest ``blocks`` blocks with ``robots`` robots."""
+    steps = min(range(2, 80), key=lambda k: abs(len(structures.pyramid(base=2 * k, steps=k)) - blocks))
+    s = structures.pyramid(base=2 * steps, steps=steps)
+    t0 = time.perf_counter()
+    plan = plan_construction(s, site=Site.default(s, robots), divisions="graph", name="pyramid")
+    t1 = time.perf_counter()
+    result, simpy_events = counted_run(Simulation(plan, config=SimConfig()))
+    t2 = time.perf_counter()
+    verdict = replay(result.events)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB on Linux
+    per_block = {k: round(v / max(result.blocks_placed, 1), 1) for k, v in result.messages_by_kind.items()}
+    print(f"pyramid-{len(s)} x {robots}: plan {t1 - t0:.1f} s, simulation {t2 - t1:.1f} s "
+          f"({len(result.events) / (t2 - t1):.0f} logged events/s, {simpy_events / (t2 - t1):.0f} SimPy events/s) | "
+          f"{'complete' if result.success else 'FAILED'} {result.blocks_placed}/{result.blocks_required}, "
+          f"makespan {result.makespan_s / 3600:.1f} h, replay {'clean' if verdict.ok else verdict.first()} | "
+          f"peak RSS {peak:.2f} GiB | messages per placed block {per_block}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default="1,2,4", help="robot counts, comma-separated")
     parser.add_argument("--timing", default="paper,ompl", help="timings, comma-separated: paper, ompl")
+    parser.add_argument("--scale", default="", help="BLOCKSxROBOTS runs, comma-separated, e.g. 3176x8")
     args = parser.parse_args()
+    if args.scale:
+        for run in args.scale.split(","):
+            blocks, robots = (int(v) for v in run.lower().split("x"))
+            scale_run(blocks, robots)
+        return
     counts = [int(n) for n in args.robots.split(",")]
     timings = [t.strip() for t in args.timing.split(",")]
     pyramid = structures.pyramid()
