@@ -247,7 +247,7 @@ class FaceIndex:
             dist = dijkstra(reverse, directed=True, indices=int(at))
             found = np.full(len(self.nodes), np.inf)
             found[ids] = dist
-            if len(self._fields) > 64:
+            if len(self._fields) >= 8:  # a dense array each (5 MB at 17,000 blocks)
                 self._fields.clear()
             self._fields[key, goal] = found
         return found

@@ -132,6 +132,7 @@ class Robot:
     ferried: int = 0
     waiting_for: str = ""
     awaits: tuple[int, Cell] | None = None   # the block it waits to see set down, and where
+    set_down: bool = False            # asked to hand its block back to the operator (`_set_down`)
     stuck: bool = False               # it waits for something another robot or the operator does
     blocked_by: Face | None = None    # the face, another robot's, it waits to have free
     can_give_way: bool = False        # it waits where it may walk aside for a while (`_give_way`)
@@ -205,6 +206,8 @@ class Simulation:
         self._asked: set[tuple[int, Face]] = set()       # robots asked to give way since the last placement
         self._watching, self._breaks = False, 0
         self._fresh: dict[int, int] = {}                 # failed block -> the block that replaces it
+        self._fed_again: set[int] = set()                # blocks handed back to be fed again (`_set_down`)
+        self._held_until: dict[int, int] = {}            # a pick of such a block -> the task it waits for
         self._next_block = 1 + max((t.block for t in self.tasks if t.block is not None), default=-1)
         self._repair_seq = REPAIR_SEQ
 
@@ -255,7 +258,7 @@ class Simulation:
             self.env.run()
             # nothing left to happen while robots still wait: a wait-for cycle; ask one to step aside
             while self.failure is None and not all(r.done for r in self.robots if r.alive) \
-                    and self._breaks < MAX_DEADLOCK_BREAKS and (self._take_instead() or self._break_deadlock()):
+                    and self._breaks < MAX_DEADLOCK_BREAKS and (self._take_instead() or self._set_down() or self._break_deadlock()):
                 self._breaks += 1
                 self.env.run()
         except LedgerError as exc:
@@ -347,15 +350,16 @@ class Simulation:
         self.finished_at = max(self.finished_at, self.env.now)
         self.log(robot.id, "done")
 
-    @staticmethod
-    def _next_task(robot: Robot) -> int:
+    def _next_task(self, robot: Robot) -> int:
         """Index of the task to do next: the first in plan order, but a robot holding a block first
-        sets it down (tasks merged in from a stopped robot may come earlier in plan order)."""
+        sets it down (tasks merged in from a stopped robot may come earlier in plan order), and the
+        pick of a block handed back (`_set_down`) waits for the task it was handed back for."""
         if robot.carrying is not None:
             for k, t in enumerate(robot.tasks):
                 if t.kind == "place" and t.block == robot.carrying:
                     return k
-        return 0
+        own = {t.seq for t in robot.tasks}
+        return next((k for k, t in enumerate(robot.tasks) if self._held_until.get(t.seq) not in own), 0)
 
     def _task_behaviour(self, ctx) -> str:
         t = ctx.robot.task
@@ -402,6 +406,8 @@ class Simulation:
             need.append(("placed", t.attach.cell))
         if t.stance.cell[2] >= 0:
             need.append(("placed", t.stance.cell))
+        if t.kind == "pick" and t.seq in self._held_until:
+            need.append(("task done", self._held_until[t.seq]))
         return need
 
     def _ready(self, ctx) -> bool:
@@ -426,6 +432,9 @@ class Simulation:
             r.wake = self.env.event()
             yield from self._waiting(r, self.signal(key) | r.wake)
             r.awaits = None
+            if r.set_down:  # hand the block back first (`_set_down`), then come back to this task
+                r.set_down, ctx.set_aside = False, True
+                return False
         while not self._stance_free(r):
             r.waiting_for = f"face {t.stance} (robot {self.docked[t.stance]} stands there)"
             yield from self._waiting(r, self._change, blocked_by=t.stance)
@@ -498,6 +507,34 @@ class Simulation:
                     self.log(r.id, "took-instead", block=lying, of=block, cell=list(cell))
                     self._changed()
                     return True
+        return False
+
+    def _set_down(self) -> bool:
+        """At rest in a wait-for cycle: a robot holding a block for a task that waits on a task in
+        its own queue (merged in from a stopped robot; it needs empty hands) hands the block back
+        to the operator at the block's feed; the block is fed again, and picked once that task is
+        done."""
+        for r in self.robots:
+            if not (r.alive and not r.done and r.carrying is not None and r.task is not None
+                    and r.wake is not None and not r.wake.triggered):
+                continue
+            own = {t.seq for t in r.tasks}
+            waits = [k[1] for k in self._requirements(r.task)
+                     if k[0] == "task done" and k[1] in own and not self.signal(k).triggered]
+            if not waits:
+                continue
+            block, feed = r.carrying, self._fed_by[r.carrying]
+            back = dataclasses.replace(feed, seq=self._repair_seq, robot=r.id, kind="place", purpose="return",
+                                       division=None, travel=0)
+            self._repair_seq += 1
+            again = dataclasses.replace(feed, robot=r.id)
+            self._held_until[again.seq] = max(waits)
+            self._fed_again.add(block)
+            r.tasks = sorted(r.tasks + [back, again], key=lambda t: t.seq)
+            r.set_down = True
+            self.log(r.id, "set-down-queued", block=block, waits_for=max(waits))
+            r.wake.succeed()
+            return True
         return False
 
     def _undock(self, face: Face | None, robot: Robot) -> None:
@@ -1013,10 +1050,14 @@ class Simulation:
         the fresh one down first."""
         start = self.env.now
         yield self.env.timeout(self.config.disengage_s)
-        self.ledger.collect(r.id, t.block)
+        again = t.block in self._fed_again
+        (self.ledger.recover if again else self.ledger.collect)(r.id, t.block)
         self.log(r.id, "returned", start=start, block=t.block, cell=list(t.cell), stance=str(r.face),
-                 foot=int(r.carry_foot))
+                 foot=int(r.carry_foot), **({"again": True} if again else {}))
         r.carrying = r.carry_foot = None
+        if again:
+            self._fed_again.discard(t.block)
+            self._feed_first(t.block, t.cell)
         if t.block in self._fresh:
             self._feed_first(self._fresh[t.block], t.cell)
 

@@ -63,7 +63,8 @@ never decrease along the log.
 ``returned``
     ``start``, ``block``, ``cell`` (a feed), ``stance``, ``foot``: at a feed the
     operator takes the block the foot holds (at least ``disengage_s``); it has
-    left the run.
+    left the run, or with ``again`` (optional, true) the operator keeps it to
+    feed again.
 ``robot-stopped``
     The operator lifts the robot off; it never acts again. ``recovered`` (block
     id or null): the block it held, which the operator takes to feed again;
@@ -545,7 +546,7 @@ class _Replay:
         if stance != robot.anchor:
             self.flag(t, f"{who} from stance {stance}, but it is anchored on {robot.anchor}")
         self.take(block)
-        self.where[block] = ("collected",)
+        self.where[block] = ("operator",) if ev.get("again") else ("collected",)  # "again": to be fed again
 
     def check_stance(self, t: float, rid: int, who: str, stance: Face, foot: int, target: Face) -> None:
         """Rules 2 and 4 for a pick or a placement: anchored stance, the free foot, reach to ``target``."""

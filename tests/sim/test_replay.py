@@ -266,3 +266,13 @@ def test_a_return_shorter_than_a_disengage_is_named():
     log = replacement_log()
     log[5] = returned(96.0, 100.0, 0)
     assert "returned lasts 4.0 s, less than the minimum 10.0 s" in violations(log)[0]
+
+
+def test_a_block_handed_back_to_be_fed_again_is_the_operators_and_a_collected_one_is_gone():
+    # feed, pick, hand back at the feed ("again"), feed the same block again, pick, place
+    back = returned(33.0, 43.0, 0)
+    log = [header(), fed(0.0, 0), picked(3.0, 33.0, 0), {**back, "again": True}, fed(43.0, 0),
+           picked(43.0, 73.0, 0), placed(73.0, 106.0, 0), {"t": 106.0, "robot": 0, "event": "done"}]
+    assert replay(log).ok, violations(log)
+    log[3] = back  # without "again" the operator keeps it out of the run: feeding it again is named
+    assert any("operator feeds block 0 at [-1, -1, 0], but block 0 already exists" in v for v in violations(log))

@@ -101,3 +101,26 @@ def test_a_stop_that_leaves_robots_waiting_for_each_other_at_rest_completes():
     # else to happen; a waiting robot takes the block lying where it waits instead of its own
     r, _ = stopped_run(7712.0, 1)
     assert r.success and any(e["event"] == "took-instead" for e in r.events)
+
+
+def test_an_heir_holding_a_block_it_may_not_set_yet_hands_it_back_first(blueprint_dir):
+    # bed, 2 robots, robot 0 stops a third of the way in. Robot 1 holds block 97 for a hand-off
+    # cell that robot 0 was still to empty (task 252, now robot 1's own): it hands 97 back to the
+    # operator, is fed it again, and picks it once 252 is done (before: a deadlock at 96/222)
+    from smac_opt.formats import read_npy
+
+    bed = read_npy(blueprint_dir / "bed.npy", up_axis=2)
+    plan = plan_construction(bed, site=Site.default(bed, 2), divisions="graph", name="bed")
+    free = simulate(plan)
+    r = simulate(plan, faults=Faults(robot_stops=((0, free.makespan_s / 3),)))
+    assert r.success, r.failure
+    report = replay(r.events)
+    assert report.ok and report.placed == len(bed) == 222, report.first()
+    (queued,) = [e for e in r.events if e["event"] == "set-down-queued"]
+    back = next(e for e in r.events if e["event"] == "returned" and e["block"] == queued["block"])
+    assert back.get("again") and back["robot"] == queued["robot"] == 1
+    # fed twice, the second time after it was handed back, then picked from the feed again
+    fed = [e for e in r.events if e["event"] == "fed" and e["block"] == queued["block"]]
+    picks = [e for e in r.events if e["event"] == "picked" and e["block"] == queued["block"]]
+    assert len(fed) == 2 and fed[1]["t"] >= back["t"] and picks[-1]["t"] > fed[1]["t"]
+    assert picks[-1]["cell"] == fed[1]["cell"]
