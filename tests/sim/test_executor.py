@@ -272,12 +272,16 @@ def test_a_robot_holding_a_block_sets_it_down_before_merged_earlier_work():
     # order; picking one of them first would take a second block into a full gripper
     plan = plan_for(structures.plane(2, 1), 1)
     pick, place = plan.tasks()[:2]
-    robot = Simulation(plan).robots[0]
+    sim = Simulation(plan)
+    robot = sim.robots[0]
     robot.carrying = place.block
     robot.tasks = [dataclasses.replace(pick, seq=0, block=7), dataclasses.replace(place, seq=5)]
-    assert Simulation._next_task(robot) == 1
+    assert sim._next_task(robot) == 1
     robot.carrying = None
-    assert Simulation._next_task(robot) == 0
+    assert sim._next_task(robot) == 0
+    # a pick of a block handed back waits for the task it was handed back for, while that is queued
+    sim._held_until[0] = 5
+    assert sim._next_task(robot) == 1
 
 
 def test_bed_with_faults_and_a_robot_stopped_mid_run(blueprint_dir):
