@@ -352,15 +352,29 @@ class Structure:
         taken = [c for c in cells if c in self]
         if taken:
             raise InvalidStructureError(f"cannot add {list(taken[0])}: already occupied")
-        return Structure.from_cells(list(self.cells) + [tuple(c) for c in cells])
+        if not cells:
+            return self
+        new = _integer_cells(np.asarray([tuple(c) for c in cells]).reshape(-1, 3))
+        o = np.asarray(self._origin)
+        lo = np.minimum(o, new.min(axis=0))
+        shape = np.maximum(o + np.asarray(self._grid.shape), new.max(axis=0) + 1) - lo
+        _check_size(shape)
+        grid = np.zeros(tuple(int(v) for v in shape), dtype=bool)  # grid edits: no per-cell Python work
+        at = o - lo
+        grid[at[0]:at[0] + self._grid.shape[0], at[1]:at[1] + self._grid.shape[1], at[2]:at[2] + self._grid.shape[2]] = self._grid
+        grid[tuple((new - lo).T)] = True
+        return Structure(grid, lo)
 
     def remove(self, *cells: Cell) -> Structure:
         """A new structure with ``cells`` removed; each must be occupied now."""
         missing = [c for c in cells if c not in self]
         if missing:
             raise InvalidStructureError(f"cannot remove {list(missing[0])}: no block there")
-        gone = {tuple(int(v) for v in c) for c in cells}
-        return Structure.from_cells([c for c in self.cells if c not in gone])
+        grid = self._grid.copy()
+        o = self._origin
+        for x, y, z in cells:
+            grid[int(x) - o[0], int(y) - o[1], int(z) - o[2]] = False
+        return Structure(grid, o)
 
     def translated(self, dx: int, dy: int, dz: int = 0) -> Structure:
         """The same shape moved by whole cells."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from lattice_strategies import cells, structures, voxel_arrays
 
@@ -147,3 +147,14 @@ def test_layers_partition_the_cells_in_y_then_x_order(s):
         assert list(s.layer(z)) == expected
         assert int(s.layer_grid(z).sum()) == len(expected)
     assert sum(len(s.layer(z)) for z in range(s.layers)) == len(s)
+
+
+@settings(max_examples=80, deadline=None)
+@given(structures(max_side=5), st.lists(cells, max_size=6, unique=True), st.data())
+def test_add_and_remove_equal_a_structure_built_from_the_cells(s, extra, data):
+    new = [c for c in extra if c not in s]
+    grown = s.add(*new)
+    assert grown == Structure.from_cells(list(s.cells) + new)  # oracle: built from scratch from cells
+    gone = data.draw(st.lists(st.sampled_from(grown.cells), max_size=len(grown) - 1, unique=True))
+    kept = [c for c in grown.cells if c not in set(gone)]
+    assert grown.remove(*gone) == Structure.from_cells(kept)
