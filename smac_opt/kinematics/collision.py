@@ -43,7 +43,7 @@ import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError
-from ..lattice import Cell, Structure
+from ..lattice import DIRECTIONS, Cell, Structure, offset
 from .docking import Carry, Dock, Foot, sole_frame
 from .model import BASE_ANKLE, BASE_SOLE, J2, J3, J4, TIP_SOLE, Chain, chain_frames, as_configurations, as_foot
 
@@ -131,7 +131,7 @@ class CollisionWorld:
         self._grid, self._origin = grid, origin
         if not changed:
             return
-        near = {(x + dx, y + dy, z + dz) for x, y, z in changed for dx, dy, dz in _SELF_AND_NEIGHBOURS}
+        near = {n for c in changed for n in (c, *(offset(c, d) for d in DIRECTIONS))}
         for cell in near:
             exposed = _is_surface(grid, origin, cell)
             held = self._object_at.get(cell)
@@ -150,9 +150,6 @@ class CollisionWorld:
         self._object_at[cell] = (obj, box)
         self._cell_of[id(box)] = cell
         return obj
-
-
-_SELF_AND_NEIGHBOURS = ((0, 0, 0), (1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
 
 def _occupancy(blocks: Structure | Iterable[Cell]) -> tuple[np.ndarray, np.ndarray]:
@@ -204,8 +201,7 @@ def _is_surface(grid: np.ndarray, origin: np.ndarray, cell: Cell) -> bool:
         i = (c[0] - origin[0], c[1] - origin[1], c[2] - origin[2])
         return all(0 <= i[k] < grid.shape[k] for k in range(3)) and bool(grid[i])
 
-    x, y, z = cell
-    return occupied(cell) and not all(occupied((x + dx, y + dy, z + dz)) for dx, dy, dz in _SELF_AND_NEIGHBOURS[1:])
+    return occupied(cell) and not all(occupied(offset(cell, d)) for d in DIRECTIONS)
 
 
 _CAPSULE, _CYLINDER, _BOX = 0, 1, 2

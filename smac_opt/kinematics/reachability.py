@@ -203,21 +203,23 @@ def _cached_map(geometry: InchwormGeometry, carry: Carry, base_foot: Foot, margi
     return ReachabilityMap(geometry, carry, base_foot, margin, tuple(steps), dt)
 
 
-def max_step_offset(geometry: InchwormGeometry, carry: Carry = Carry.BASE) -> int:
-    """The largest cell offset (on any axis) from the anchor's cell that a map for ``carry`` can
-    hold: the robot's straight-line reach (plus a block when carrying) in cells, plus one."""
+def _straight_reach(geometry: InchwormGeometry, carry: Carry) -> float:
+    """m: the robot's straight-line reach from the anchored sole, plus a block when carrying."""
     ch = Chain.of(geometry, Foot.ONE)
     reach = math.hypot(ch.a, ch.offset) + ch.b + ch.c + math.hypot(ch.d, ch.offset)
-    reach += geometry.block_side if carry is not Carry.NONE else 0.0
-    return int(math.ceil(reach / geometry.block_side)) + 1
+    return reach + (geometry.block_side if carry is not Carry.NONE else 0.0)
+
+
+def max_step_offset(geometry: InchwormGeometry, carry: Carry = Carry.BASE) -> int:
+    """The largest cell offset (on any axis) from the anchor's cell that a map for ``carry`` can
+    hold: the straight-line reach in cells, plus one."""
+    return int(math.ceil(_straight_reach(geometry, carry) / geometry.block_side)) + 1
 
 
 def _candidate_faces(geometry: InchwormGeometry, carry: Carry, base_foot: Foot) -> list[RelativeFace]:
     """Faces within the robot's straight-line reach that do not contradict the anchored premise."""
-    ch = Chain.of(geometry, base_foot)
     L = geometry.block_side
-    reach = math.hypot(ch.a, ch.offset) + ch.b + ch.c + math.hypot(ch.d, ch.offset)
-    reach += L if carry is not Carry.NONE else 0.0
+    reach = _straight_reach(geometry, carry)  # the same for either base foot
     n = max_step_offset(geometry, carry)
     rng = np.arange(-n, n + 1)
     cells = np.stack(np.meshgrid(rng, rng, rng, indexing="ij"), -1).reshape(-1, 3)

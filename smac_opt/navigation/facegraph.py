@@ -229,7 +229,6 @@ class FaceIndex:
             self._tables[key] = table
         return table
 
-
     def distances_to(self, goal: Face, geometry, modes, *, unit_steps: bool = False) -> np.ndarray:
         """Cost of the cheapest walk from every face id to ``goal`` when every step the maps put in
         reach is allowed (no IK, collision or robot checks): a lower bound on any checked walk, so an

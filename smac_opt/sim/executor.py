@@ -256,7 +256,8 @@ class Simulation:
             self.env.process(self._block_offline(cell, at))
         try:
             self.env.run()
-            # nothing left to happen while robots still wait: a wait-for cycle; ask one to step aside
+            # nothing left to happen while robots still wait: a wait-for cycle. Break it: a robot
+            # takes the block lying where it waits, or hands its own back, or one steps aside
             while self.failure is None and not all(r.done for r in self.robots if r.alive) \
                     and self._breaks < MAX_DEADLOCK_BREAKS and (self._take_instead() or self._set_down() or self._break_deadlock()):
                 self._breaks += 1
@@ -499,15 +500,20 @@ class Simulation:
         case: the block a stopped robot held, fed again ahead of the rest, while the robot at the
         feed waits for the next block and its heir waits for the feed stance."""
         for r in self.robots:
-            if r.alive and not r.done and r.awaits is not None:
-                block, cell = r.awaits
-                lying = self.ledger.loose.get(cell)
-                if lying is not None and lying != block and cell not in self._picking:
-                    self._swap(lying, block)
-                    self.log(r.id, "took-instead", block=lying, of=block, cell=list(cell))
-                    self._changed()
-                    return True
+            if r.alive and not r.done and r.awaits is not None and self._take_lying(r, *r.awaits):
+                self._changed()
+                return True
         return False
+
+    def _take_lying(self, r: Robot, block: int, cell: Cell) -> bool:
+        """``r``, waiting for ``block`` at ``cell``, takes the other block lying there instead, if no
+        robot is taking it now: the two trade places in every robot's tasks (`_swap`)."""
+        lying = self.ledger.loose.get(cell)
+        if lying is None or lying == block or cell in self._picking:
+            return False
+        self._swap(lying, block)
+        self.log(r.id, "took-instead", block=lying, of=block, cell=list(cell))
+        return True
 
     def _set_down(self) -> bool:
         """At rest in a wait-for cycle: a robot holding a block for a task that waits on a task in
@@ -1067,10 +1073,7 @@ class Simulation:
         (blocks are alike until picked): the robot that was to fetch it gets the fresh one."""
         key = ("lies", t.block, t.cell)
         while not self.signal(key).triggered:
-            lying = self.ledger.loose.get(t.cell)
-            if t.seq < 0 and lying is not None and t.cell not in self._picking:
-                self._swap(lying, t.block)
-                self.log(r.id, "took-instead", block=lying, of=t.block, cell=list(t.cell))
+            if t.seq < 0 and self._take_lying(r, t.block, t.cell):
                 return r.task
             r.waiting_for, r.awaits = f"block {t.block} to be set down at {list(t.cell)}", (t.block, t.cell)
             yield from self._waiting(r, self.signal(key) | self._change, give_way=False)

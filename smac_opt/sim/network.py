@@ -310,12 +310,12 @@ class _Components:
         for cell in graph.nodes:
             self._parent[cell], self._edges[cell] = cell, 0
         for a, b in graph.edges:
-            self._union(a, b, 1)
+            self._link(a, b)
 
     def add(self, cell: Cell, neighbours: list[Cell]) -> None:
         self._parent[cell], self._edges[cell] = cell, 0
         for n in neighbours:
-            self._union(cell, n, 1)
+            self._link(cell, n)
 
     def edges_with(self, cell: Cell) -> int:
         """Links in the component of ``cell``."""
@@ -329,9 +329,10 @@ class _Components:
             self._parent[cell], cell = root, self._parent[cell]
         return root
 
-    def _union(self, a: Cell, b: Cell, links: int) -> None:
+    def _link(self, a: Cell, b: Cell) -> None:
+        """One more link, between ``a`` and ``b``: their components merge."""
         ra, rb = self._find(a), self._find(b)
         if ra != rb:
             self._parent[rb] = ra
             self._edges[ra] += self._edges.pop(rb)
-        self._edges[ra] += links
+        self._edges[ra] += 1
