@@ -75,6 +75,22 @@ def footprint(structure: Structure) -> frozenset[Column]:
     return frozenset((int(x) + ox, int(y) + oy) for x, y in zip(xs, ys))
 
 
+FEED_LAYOUTS = ("corner", "sides")
+"""Named feed layouts: ``corner`` the floor's low corner (the default), ``sides`` one feed at the
+middle of each side of the floor (the paper's future work: several feeding locations)."""
+
+
+def feed_layout(name: str, structure: Structure, margin: int = 1) -> tuple[Column, ...]:
+    """The feeds of a named layout (`FEED_LAYOUTS`) on the floor `FloorExtent.around` gives."""
+    floor = FloorExtent.around(structure, margin)
+    if name == "corner":
+        return ((floor.x0, floor.y0),)
+    if name == "sides":
+        mx, my = (floor.x0 + floor.x1) // 2, (floor.y0 + floor.y1) // 2
+        return ((mx, floor.y0), (floor.x1, my), (mx, floor.y1), (floor.x0, my))
+    raise InvalidInputError(f"unknown feed layout {name!r}; choose one of {', '.join(FEED_LAYOUTS)}")
+
+
 def parse_column(text: str, what: str = "--feed") -> Column:
     """Read ``'X,Y'`` (integers, lattice cells) such as ``'-1,-1'``."""
     parts = [p.strip() for p in str(text).split(",")]

@@ -12,10 +12,12 @@ from ..planning.achievability import unsupported_cells
 from ..units import to_kgcm
 from . import app
 from .output import console
+from .structure import FeedOpt
 
 
 @app.command("demo")
-def demo(out: Annotated[Path, typer.Option("--out", help="Folder for figures.")] = Path("smac_demo")) -> None:
+def demo(out: Annotated[Path, typer.Option("--out", help="Folder for figures.")] = Path("smac_demo"),
+         feed: FeedOpt = None) -> None:
     """The main job: size the robot, walk it up the pyramid, plan and simulate the pyramid with 4 robots."""
     from ..design import InchwormGeometry, size_motor, solve_convex_corner
     from ..lattice import Direction, Face
@@ -44,7 +46,7 @@ def demo(out: Annotated[Path, typer.Option("--out", help="Folder for figures.")]
     pyramid = structures.get("pyramid")
     written = [save_figure(plot_structure(pyramid, title="pyramid: 316 blocks (paper §V)"), out / "pyramid.png")]
     plan, result = run_simulation(pyramid, 4, seed=0, claim="auction", timing="paper", faults=None,
-                                  show_progress=console.is_terminal)
+                                  show_progress=console.is_terminal, feeds=feed)
     console.print(f"\n[bold]plan[/bold]: pyramid, 4 robots: {sum(len(layer.divisions) for layer in plan.layers)} "
                   f"divisions over {len(plan.layers)} layers, {len(plan.tasks())} tasks, {plan.wall_time:.2f} s")
     written.append(save_figure(plot_plan(plan), out / "pyramid_plan.png"))

@@ -12,13 +12,12 @@ from ..errors import InvalidInputError
 from ..formats import atomic_write, load_structure
 from ..planning.claims import CLAIM_RULES
 from ..planning.plan import METHODS, plan_construction
-from ..site import parse_column
 from . import app
 from .output import (
     MAX_ROBOTS, check_count, check_distinct, check_figure_path, check_file_path, check_number, console, emit_json,
     seed_option,
 )
-from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
+from .structure import (FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
                         scaffold_for, site_for, structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
@@ -30,9 +29,7 @@ def plan(
     structure: StructureArg,
     robots: Annotated[int, typer.Option("--robots", help="Number of inchworm robots.")],
     claim: Annotated[str, typer.Option("--claim", help="Claim rule: auction (paper) or optimal.")] = "auction",
-    feed: Annotated[Optional[list[str]], typer.Option(
-        "--feed", help="Feeding location X,Y on the floor beside the structure; repeat for several. "
-                       "Default: the floor's low corner.")] = None,
+    feed: FeedOpt = None,
     divisions: Annotated[str, typer.Option("--divisions", help="Division method: auto, milp or graph.")] = "auto",
     time_limit: Annotated[float, typer.Option(
         "--time-limit", help="Seconds per division MILP (more than 0, at most 86400).")] = 10.0,
@@ -57,7 +54,6 @@ def plan(
     if divisions not in METHODS:
         raise InvalidInputError(f"--divisions {divisions!r}: choose one of {', '.join(METHODS)}")
     check_number(time_limit, "--time-limit", low=0.0, high=MAX_TIME_LIMIT_S, low_open=True, unit="s")
-    feeds = [parse_column(f) for f in feed] if feed else None
     check_file_path(save, "--save")
     check_figure_path(plot, "--plot")
     check_distinct({"--save": save, "--plot": plot})
@@ -65,7 +61,7 @@ def plan(
     name = structure_name(structure)
     temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
                              time_limit=time_limit)
-    site = site_for(s, robots, feeds=feeds, seed=seed, scaffold=temporary)
+    site = site_for(s, robots, feeds=feed, seed=seed, scaffold=temporary)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
                                scaffold=temporary)
     if save is not None:

@@ -21,7 +21,7 @@ from ..formats import atomic_write, load_structure
 from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
-from .structure import (PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
+from .structure import (FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
                         scaffold_for, site_for, structure_name)
 
 MAX_ROBOTS = 256
@@ -49,10 +49,12 @@ def geometry_named(name: str):
 
 
 def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str, faults: str | None,
-                   show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper", scaffold=None):
+                   show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper", scaffold=None,
+                   feeds=None):
     """Plan (every task checked with the real kinematics, or refused) and simulate; returns
     (plan, result). Every option is checked before the plan is made. Shared by `smac simulate`
-    and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with and take out."""
+    and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with and take out;
+    ``feeds``: the ``--feed`` texts (`structure.parse_feeds`), None for the default."""
     from ..planning import plan_construction
     from ..planning.claims import CLAIM_RULES
     from ..sim import Faults, SimConfig, simulate
@@ -61,7 +63,7 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
     config = SimConfig(timing=timing, seed=seed, feed_interval_s=feed_interval_s)
     if claim not in CLAIM_RULES:
         raise InvalidInputError(f"unknown claim rule {claim!r}; expected one of {', '.join(CLAIM_RULES)}")
-    site = site_for(structure, robots, seed=seed, scaffold=scaffold)
+    site = site_for(structure, robots, seed=seed, feeds=feeds, scaffold=scaffold)
     fault_spec = Faults.parse(faults).check(structure, robots, floor=site.floor.columns())
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True, disable=not show_progress) as bar:
@@ -97,6 +99,7 @@ def simulate_cmd(
         "--timing", help="paper: 40 s per step; ompl: planned motions + 20 s engage + 10 s disengage.")] = "paper",
     faults: Annotated[Optional[str], typer.Option(
         "--faults", help="e.g. step=0.2,loss=0.05,robot=1@600,block=3:4:0@900")] = None,
+    feed: FeedOpt = None,
     feed_interval: Annotated[str, typer.Option(
         "--feed-interval", help="Time between the operator's blocks at a feed (e.g. 30s; 0: at once).")] = "0s",
     out: Annotated[Optional[Path], typer.Option("--out", help="Folder for summary.json, events.jsonl, run.png.")
@@ -128,7 +131,7 @@ def simulate_cmd(
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
                                       show_progress=show, feed_interval_s=interval, links=links,
-                                      scaffold=temporary)
+                                      scaffold=temporary, feeds=feed)
         report = replay(result.events)
         summary = {"structure": name, "robots_count": robots, "seed": seed, "claim": claim,
                    "timing": timing, "links": links, **result.to_dict(),

@@ -9,9 +9,10 @@ import typer
 from rich.table import Table
 
 from .. import structures
+from ..errors import InvalidInputError
 from ..formats import check_save, load_structure, save_structure
 from ..lattice import Structure
-from ..site import Site
+from ..site import FEED_LAYOUTS, Site, feed_layout, parse_column
 from ..planning.achievability import unsupported_cells
 from . import app
 from .output import check_figure_path, console, emit_json
@@ -61,6 +62,9 @@ def list_structures(json_out: Annotated[bool, typer.Option("--json", help="Print
     console.print(table)
 
 
+FeedOpt = Annotated[Optional[list[str]], typer.Option(
+    "--feed", help="Feeding location X,Y on the floor beside the structure, or 'sides' (one feed at the middle "
+                   "of each side); repeat for several. Default: the floor's low corner.")]
 ScaffoldOpt = Annotated[bool, typer.Option(
     "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
 ScaffoldMethodOpt = Annotated[Optional[str], typer.Option(
@@ -89,12 +93,33 @@ def scaffold_for(s: Structure, name: str, *, scaffold: bool, method: str | None,
 
 
 def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
-    """`Site.default`; with a scaffold, around structure and scaffold, with room to pull blocks out."""
+    """`Site.default`; with a scaffold, around structure and scaffold, with room to pull blocks out.
+    ``feeds``: columns, or the ``--feed`` texts (`parse_feeds`)."""
     from ..planning.plan import SCAFFOLD_MARGIN
 
-    if scaffold is None:
-        return Site.default(structure, robots, feeds=feeds, seed=seed)
-    return Site.default(scaffold.with_structure(structure), robots, feeds=feeds, seed=seed, margin=SCAFFOLD_MARGIN)
+    ground, margin = (structure, 1) if scaffold is None else (scaffold.with_structure(structure), SCAFFOLD_MARGIN)
+    if feeds and isinstance(feeds[0], str):
+        feeds = parse_feeds(feeds, ground, margin)
+    return Site.default(ground, robots, feeds=feeds, seed=seed, margin=margin)
+
+
+def parse_feeds(texts, structure, margin: int = 1):
+    """``--feed`` values: ``X,Y`` columns and layout names (`site.FEED_LAYOUTS`, e.g. ``sides``), in order,
+    without repeats; None for none given (the site's default)."""
+    if not texts:
+        return None
+    feeds = []
+    for text in texts:
+        if text in FEED_LAYOUTS:
+            cols = feed_layout(text, structure, margin)
+        elif "," in text:
+            cols = (parse_column(text),)
+        else:
+            raise InvalidInputError(f"--feed {text!r}: give X,Y (two integers) or a layout: {', '.join(FEED_LAYOUTS)}")
+        for col in cols:
+            if col not in feeds:
+                feeds.append(col)
+    return feeds
 
 
 @app.command("check")

@@ -14,7 +14,7 @@ from ..errors import InvalidInputError
 from ..formats import load_structure
 from . import _SmacGroup, app
 from .output import MAX_ROBOTS, check_count, check_folder_path, check_seed, console, emit_json, seed_option
-from .structure import PitchOpt, StructureArg, UpAxisOpt, structure_name
+from .structure import FeedOpt, PitchOpt, StructureArg, UpAxisOpt, structure_name
 
 study = typer.Typer(cls=_SmacGroup, help="Studies over many runs (paper §V).", no_args_is_help=True)
 app.add_typer(study, name="study")

@@ -50,8 +50,16 @@ def test_unachievable_structure_exits_1_naming_the_cells():
     assert len(result.stderr.strip().splitlines()) == 1
 
 
+def test_feed_sides_puts_one_feed_at_the_middle_of_each_side_of_the_floor(tmp_path):
+    saved = tmp_path / "plan.json"
+    result = run("plan", "plane", "--robots", "2", "--feed", "sides", "--feed", "-1,-1", "--save", saved)
+    assert result.exit_code == 0, result.output
+    # plane: 10 x 10 at x, y = 0..9, the floor one column wider on each side (-1..10), middle 4
+    assert ConstructionPlan.from_json(saved.read_text()).site.feeds == ((4, -1), (10, 4), (4, 10), (-1, 4), (-1, -1))
+
+
 def test_bad_feed_exits_2_with_one_line():
-    for feed, words in (("3", "X,Y"), ("a,b", "integers"), ("4,4", "footprint"), ("99,0", "off the floor")):
+    for feed, words in (("3", "X,Y"), ("middle", "sides"), ("a,b", "integers"), ("4,4", "footprint"), ("99,0", "off the floor")):
         result = run("plan", "pyramid", "--robots", "2", "--feed", feed)
         assert result.exit_code == 2, (feed, result.output)
         assert words in result.stderr and len(result.stderr.strip().splitlines()) == 1
