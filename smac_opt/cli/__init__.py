@@ -55,6 +55,7 @@ from . import design as _design  # noqa: E402,F401
 from . import navigate as _navigate  # noqa: E402,F401
 from . import simulate as _simulate  # noqa: E402,F401
 from . import study as _study  # noqa: E402,F401
+from . import view as _view  # noqa: E402,F401
 
 
 def main() -> None:

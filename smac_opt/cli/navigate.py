@@ -40,6 +40,8 @@ def navigate(
     up_axis: UpAxisOpt = None,
     pitch: PitchOpt = 1.0,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    html: Annotated[Optional[Path], typer.Option(
+        "--html", help="Interactive 3-D page of the footsteps and OMPL motions (.html, offline).")] = None,
 ) -> None:
     """Walk a foot from one face to another: steps, motion times, peak torques. Exit 1 if no path."""
     from ..design.motors import PAPER_MOTOR, load_catalog
@@ -56,7 +58,10 @@ def navigate(
     motion = MotionConfig(planner=planner)
     check_file_path(out, "--out")
     check_figure_path(plot, "--plot")
-    check_distinct({"--out": out, "--plot": plot})
+    check_file_path(html, "--html")
+    if html is not None and html.suffix.lower() not in (".html", ".htm"):
+        raise InvalidInputError(f"--html {html}: the 3-D view is an .html file")
+    check_distinct({"--out": out, "--plot": plot, "--html": html})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     nav = Navigator(s, motion=motion, cost=cost, seed=seed, engage_s=engage_s, disengage_s=disengage_s)
     result = nav.navigate(a, b, weight=weight)
@@ -69,6 +74,10 @@ def navigate(
         from ..viz import plot_navigation, save_figure
 
         save_figure(plot_navigation(s, result, nav.geometry), plot)
+    if html is not None:
+        from ..viz.web import navigation_scene, write_html
+
+        write_html(navigation_scene(s, result, nav.geometry, title=f"{start} -> {goal}"), html)
     if json_out:
         emit_json(report)
         return

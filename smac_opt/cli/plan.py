@@ -39,6 +39,8 @@ def plan(
     json_out: Annotated[bool, typer.Option("--json", help="Print the whole plan as JSON.")] = False,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="Per-layer picture (.png, .pdf, .svg).")] = None,
     save: Annotated[Optional[Path], typer.Option("--save", help="Write the plan JSON to this file.")] = None,
+    html: Annotated[Optional[Path], typer.Option(
+        "--html", help="Interactive 3-D page: divisions per layer and their robots (.html, offline).")] = None,
     scaffold: ScaffoldOpt = False,
     scaffold_method: ScaffoldMethodOpt = None,
     props: PropsOpt = False,
@@ -56,7 +58,10 @@ def plan(
     check_number(time_limit, "--time-limit", low=0.0, high=MAX_TIME_LIMIT_S, low_open=True, unit="s")
     check_file_path(save, "--save")
     check_figure_path(plot, "--plot")
-    check_distinct({"--save": save, "--plot": plot})
+    check_file_path(html, "--html")
+    if html is not None and html.suffix.lower() not in (".html", ".htm"):
+        raise InvalidInputError(f"--html {html}: the 3-D view is an .html file")
+    check_distinct({"--save": save, "--plot": plot, "--html": html})
     s = load_structure(structure, up_axis=up_axis, pitch=pitch)
     name = structure_name(structure)
     temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
@@ -71,11 +76,15 @@ def plan(
         from ..viz import plot_plan, save_figure
 
         save_figure(plot_plan(result), plot)
+    if html is not None:
+        from ..viz.web import plan_scene, write_html
+
+        write_html(plan_scene(result), html)
     if json_out:
         emit_json({**result.to_dict(), "summary": result.summary()})
         return
     _print_summary(result)
-    for path in (save, plot):
+    for path in (save, plot, html):
         if path is not None:
             console.print(f"wrote {path}")
 
