@@ -7,6 +7,15 @@ Move, Wait, Build, Ferry). `scalability` plans and simulates one run per
 (robot count, seed) and keeps exactly those numbers; `fit_makespan` is the
 least-squares quadratic.
 
+One run is a `RunSpec` (structure, robots, feed configuration, seed, claim
+rule, timing) and `execute` does it: site, plan, simulation, then an
+independent `replay` of the event log; a run counts as a success only if the
+executor says so *and* its log replays clean. A run refused at plan time (an
+unachievable structure, a feed off the floor, more robots than floor) is a
+failed run with its reason, not an exception. `execute` returns a JSON-able
+record, the unit `sim.sweep` stores, resumes and tabulates; `scalability` is
+the sequential study of one structure over the same records.
+
 The SMAC authors' own simulator counts simulator ticks, not
 seconds; `SMAC_PYRAMID_STEPS` holds their pyramid figures for comparison of
 trends only.
@@ -15,7 +24,11 @@ trends only.
 from __future__ import annotations
 
 import csv
+import dataclasses
+import hashlib
+import json
 import logging
+import math
 import os
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -24,9 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, SmacError
 from ..formats import atomic_write, load_structure
 from ..lattice import Structure
+from ..site import Column
 from .executor import BEHAVIOURS, SimConfig, simulate
 
 log = logging.getLogger(__name__)
@@ -36,10 +50,15 @@ SMAC_PYRAMID_STEPS = {1: 61_850, 2: 31_013, 3: 25_155, 4: 19_702}
 SMAC_PYRAMID_PLACED = {1: 316, 2: 316, 3: 313, 4: 311}
 """Blocks those runs placed: the 3- and 4-robot runs stopped short of 316."""
 
-CSV_COLUMNS = ("structure", "blocks", "claim", "timing", "robots", "seed", "success", "failure",
+CSV_COLUMNS = ("structure", "blocks", "feeds", "claim", "timing", "robots", "seed", "success", "failure",
                "blocks_placed", "blocks_required", "makespan_s", "steps", "wall_s",
                "robot", "robot_steps", "ferried", *(f"{b}_s" for b in BEHAVIOURS))
-"""One CSV row per robot per run; the run's columns repeat on each of its robots' rows."""
+"""One CSV row per robot per run; the run's columns repeat on each of its robots' rows (a run refused
+at plan time has one row with the robot columns empty). ``feeds`` may be missing in files written before it was added."""
+RECORD_VERSION = 1
+"""Layout of the run record `execute` returns; part of every run key, so a change reruns stored runs."""
+DEFAULT_FEEDS = "corner"
+"""The label of the site's default feed configuration: one feed at the floor's low corner."""
 
 
 @dataclass(frozen=True)
@@ -63,8 +82,9 @@ class RobotTimes:
 @dataclass(frozen=True)
 class StudyRun:
     """One plan + simulation. ``success``: the run completed and its event log replays clean
-    (`replay`); ``makespan_s`` in simulated seconds, ``steps`` the inching steps of all robots
-    together, ``wall_s`` the real time of planning and simulating."""
+    (`replay`); ``makespan_s`` in simulated seconds (when it stopped, for a run that did not complete;
+    NaN for a run refused at plan time, which has no robots), ``steps`` the inching steps of all
+    robots together, ``wall_s`` the real time of planning, simulating and replaying."""
 
     robots: int
     seed: int
@@ -80,6 +100,16 @@ class StudyRun:
     def behaviour_s(self, behaviour: str) -> np.ndarray:
         """Seconds each robot spent in ``behaviour``, by robot id."""
         return np.array([r[behaviour] for r in self.per_robot])
+
+    @classmethod
+    def from_record(cls, record: dict) -> StudyRun:
+        """The run an `execute` record describes."""
+        p, s = record["params"], record["summary"] or {}
+        per_robot = tuple(RobotTimes(int(r["id"]), tuple(float(r[b]) for b in BEHAVIOURS), int(r["steps"]),
+                                     int(r["ferried"])) for r in record["robots"])
+        return cls(int(p["robots"]), int(p["seed"]), bool(record["success"]), record["failure"],
+                   int(s.get("blocks_placed", 0)), int(s.get("blocks_required", p["blocks"])),
+                   float(s.get("makespan_s", math.nan)), int(s.get("steps", 0)), float(record["wall_s"]), per_robot)
 
     def to_dict(self) -> dict:
         return {"robots": self.robots, "seed": self.seed, "success": self.success, "failure": self.failure,
@@ -129,13 +159,15 @@ def fit_makespan(robots: Sequence[float], makespan_s: Sequence[float], degree: i
 
 @dataclass(frozen=True)
 class StudyResult:
-    """Every run of a study of one structure; see `scalability`."""
+    """Every run of a study of one structure with one feed configuration (``feeds``, a label such as
+    ``corner``, ``sides`` or ``3,-1;-1,3``; see `sim.sweep.feed_config`); see `scalability`."""
 
     structure: str
     blocks: int
     claim: str
     timing: str
     runs: tuple[StudyRun, ...]
+    feeds: str = DEFAULT_FEEDS
 
     @property
     def robot_counts(self) -> tuple[int, ...]:
@@ -181,8 +213,8 @@ class StudyResult:
 
     def to_dict(self) -> dict:
         fit = self.fit
-        return {"structure": self.structure, "blocks": self.blocks, "claim": self.claim, "timing": self.timing,
-                "all_completed": self.all_completed,
+        return {"structure": self.structure, "blocks": self.blocks, "feeds": self.feeds, "claim": self.claim,
+                "timing": self.timing, "all_completed": self.all_completed,
                 "fit": None if fit is None else {"coefficients": list(fit.coefficients), "degree": fit.degree,
                                                  "r2": fit.r2, "points": fit.points},
                 "summary": self.summary(), "runs": [r.to_dict() for r in self.runs]}
@@ -194,11 +226,13 @@ class StudyResult:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(CSV_COLUMNS)
             for run in self.runs:
-                head = (self.structure, self.blocks, self.claim, self.timing, run.robots, run.seed, run.success,
-                        run.failure or "", run.blocks_placed, run.blocks_required, repr(run.makespan_s), run.steps,
-                        repr(run.wall_s))
+                head = (self.structure, self.blocks, self.feeds, self.claim, self.timing, run.robots, run.seed,
+                        run.success, run.failure or "", run.blocks_placed, run.blocks_required, repr(run.makespan_s),
+                        run.steps, repr(run.wall_s))
                 for r in run.per_robot:
                     w.writerow((*head, r.id, r.steps, r.ferried, *(repr(s) for s in r.seconds)))
+                if not run.per_robot:  # refused at plan time: the run's columns, no robot
+                    w.writerow((*head, "", "", "", *("" for _ in BEHAVIOURS)))
         return target
 
     @classmethod
@@ -206,20 +240,20 @@ class StudyResult:
         """Read what `to_csv` wrote."""
         with open(path, newline="") as fh:
             rows = list(csv.DictReader(fh))
-        if not rows or set(CSV_COLUMNS) - set(rows[0]):
+        if not rows or set(CSV_COLUMNS) - {"feeds"} - set(rows[0]):
             raise InvalidInputError(f"{path}: not a scalability CSV (expected columns {', '.join(CSV_COLUMNS)})")
         runs: dict[tuple[int, int], list[dict]] = {}
         for row in rows:
             runs.setdefault((int(row["robots"]), int(row["seed"])), []).append(row)
         first = rows[0]
         return cls(first["structure"], int(first["blocks"]), first["claim"], first["timing"],
-                   tuple(_run_from_rows(rs) for rs in runs.values()))
+                   tuple(_run_from_rows(rs) for rs in runs.values()), first.get("feeds") or DEFAULT_FEEDS)
 
 
 def _run_from_rows(rows: list[dict]) -> StudyRun:
     h = rows[0]
     per_robot = tuple(RobotTimes(int(r["robot"]), tuple(float(r[f"{b}_s"]) for b in BEHAVIOURS),
-                                 int(r["robot_steps"]), int(r["ferried"])) for r in rows)
+                                 int(r["robot_steps"]), int(r["ferried"])) for r in rows if r["robot"] != "")
     return StudyRun(int(h["robots"]), int(h["seed"]), h["success"] == "True", h["failure"] or None,
                     int(h["blocks_placed"]), int(h["blocks_required"]), float(h["makespan_s"]), int(h["steps"]),
                     float(h["wall_s"]), per_robot)
@@ -237,21 +271,115 @@ def _robot_counts(robots: Iterable[int]) -> tuple[int, ...]:
     return tuple(int(n) for n in counts)
 
 
-def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4), seeds: int = 1,
-                claim: str = "auction", config: SimConfig = SimConfig(), *, margin: int = 1,
-                name: str | None = None,
-                progress: Callable[[int, int, StudyRun], None] | None = None) -> StudyResult:
-    """Plan and simulate ``structure`` once per robot count and seed (paper §V, scalability study).
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: ``structure`` (called ``name``) with ``robots`` robots and ``seed`` (robot starts and
+    the run's draws), fed at ``feed_columns`` (floor columns; None: the site's default, the floor's
+    low corner) under the label ``feeds``, claims by ``claim``, timing ``config`` (its seed is
+    replaced by ``seed``), ``margin`` floor cells around the footprint."""
 
-    Seeds run from ``config.seed`` to ``config.seed + seeds - 1``; a seed sets the robots' random
-    starts (`Site.default` with ``margin`` cells of floor around the footprint) and the run's
-    random draws. ``progress(done, total, run)`` is called after each run. Runs that fail (a
-    deadlock, say) are kept with their failure; they are left out of the fit.
-    """
+    name: str
+    structure: Structure
+    robots: int
+    seed: int
+    feeds: str = DEFAULT_FEEDS
+    feed_columns: tuple[Column, ...] | None = None
+    claim: str = "auction"
+    config: SimConfig = SimConfig()
+    margin: int = 1
+
+    def params(self) -> dict:
+        """Everything the run's outcome depends on, as JSON: the structure by its cells' SHA-256."""
+        cells = json.dumps([[int(v) for v in c] for c in sorted(self.structure.cells)], separators=(",", ":"))
+        config = dataclasses.asdict(self.config)
+        config.pop("seed")
+        return {"version": RECORD_VERSION, "structure": self.name,
+                "structure_sha256": hashlib.sha256(cells.encode()).hexdigest(), "blocks": len(self.structure),
+                "robots": int(self.robots), "feeds": self.feeds,
+                "feed_columns": None if self.feed_columns is None else [list(c) for c in self.feed_columns],
+                "seed": int(self.seed), "claim": self.claim, "margin": int(self.margin), "config": config}
+
+    @property
+    def key(self) -> str:
+        """20 hex digits of the SHA-256 of `params` (canonical JSON): equal keys, equal runs."""
+        text = json.dumps(self.params(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+RUN_STAGES = ("plan", "simulate", "replay", "error", "worker")
+"""Where a failed run stopped: refused while its site or plan was made, did not complete in the
+simulation, completed but its log did not replay clean, an unexpected exception (a bug), or (in a
+sweep on dask) the worker never returned it (lost, or could not import smac_opt)."""
+
+
+def execute(spec: RunSpec) -> dict:
+    """Do one run and return its record (JSON-able): ``key``, ``params``, ``success`` (completed *and*
+    the event log replays clean), ``failure`` and ``stage`` (`RUN_STAGES`; None on success),
+    ``replay`` ("clean", the replay's first violation, or "not run"), ``summary`` (`SimResult.to_dict`
+    without its robots; None when refused at plan time), ``robots`` (per robot: seconds per behaviour,
+    steps, ferried ...) and ``wall_s`` (plan + simulation + replay, real seconds). A `SmacError` while
+    the site or plan is made is a failed run (stage "plan"); any other exception is logged with its
+    traceback and recorded as stage "error"."""
     from ..planning import plan_construction
     from ..site import Site
     from .replay import replay
 
+    wall = time.perf_counter()
+    record = {"key": spec.key, "params": spec.params(), "success": False, "failure": None, "stage": None,
+              "replay": "not run", "summary": None, "robots": [], "wall_s": 0.0}
+    stage = "plan"
+    try:
+        site = Site.default(spec.structure, spec.robots, feeds=spec.feed_columns, margin=spec.margin,
+                            seed=spec.seed)
+        plan = plan_construction(spec.structure, site=site, claim=spec.claim, name=spec.name)
+        stage = "simulate"
+        res = simulate(plan, config=replace(spec.config, seed=spec.seed))
+        audit = replay(res.events)  # a run counts as a success only if its log replays clean
+    except SmacError as exc:
+        record.update(failure=str(exc), stage=stage)
+    except Exception as exc:  # a bug: keep the sweep going, say what it was
+        log.exception("%s, %d robots, feeds %s, seed %d", spec.name, spec.robots, spec.feeds, spec.seed)
+        doing = "planning" if stage == "plan" else "simulating"
+        record.update(failure=f"internal error while {doing}: {type(exc).__name__}: {exc}", stage="error")
+    else:
+        summary = res.to_dict()
+        record["robots"] = summary.pop("robots", [])
+        summary.pop("violations", None)  # the failure names the first; the replay verdict is its own field
+        ok = res.success and audit.ok
+        record.update(success=ok, failure=None if ok else (res.failure or audit.first()),
+                      stage=None if ok else ("simulate" if not res.success else "replay"),
+                      replay="clean" if audit.ok else audit.first(), summary=_jsonable(summary))
+    record["wall_s"] = time.perf_counter() - wall
+    log.info("%s, %d robots, feeds %s, seed %d: %s", spec.name, spec.robots, spec.feeds, spec.seed,
+             "done" if record["success"] else f"FAILED at {record['stage']} ({record['failure']})")
+    return record
+
+
+def _jsonable(value):
+    """Plain JSON types (NumPy scalars to Python, tuples to lists), recursively."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4), seeds: int = 1,
+                claim: str = "auction", config: SimConfig = SimConfig(), *, margin: int = 1,
+                name: str | None = None,
+                progress: Callable[[int, int, StudyRun], None] | None = None) -> StudyResult:
+    """Plan and simulate ``structure`` once per robot count and seed (paper §V, scalability study),
+    one after the other in this process, with the site's default feed (the floor's low corner).
+
+    Seeds run from ``config.seed`` to ``config.seed + seeds - 1``; a seed sets the robots' random
+    starts (`Site.default` with ``margin`` cells of floor around the footprint) and the run's
+    random draws. ``progress(done, total, run)`` is called after each run. Runs that fail (refused at
+    plan time, a deadlock, a log that does not replay) are kept with their failure; they are left
+    out of the fit. For several structures, feed configurations, a cluster or a resumable folder,
+    use `sim.sweep.sweep`: its runs are the same (`execute`).
+    """
     if isinstance(structure, str):
         name = name or structure
         structure = load_structure(structure)
@@ -259,22 +387,12 @@ def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4)
     counts = _robot_counts(robots)
     if int(seeds) != seeds or seeds < 1:
         raise InvalidInputError(f"seeds must be a positive integer, got {seeds!r}")
-    jobs = [(n, config.seed + k) for n in counts for k in range(int(seeds))]
+    specs = [RunSpec(name, structure, n, config.seed + k, claim=claim, config=config, margin=margin)
+             for n in counts for k in range(int(seeds))]
     runs = []
-    for done, (n, seed) in enumerate(jobs, start=1):
-        wall = time.perf_counter()
-        plan = plan_construction(structure, site=Site.default(structure, n, margin=margin, seed=seed),
-                                 claim=claim, name=name)
-        res = simulate(plan, config=replace(config, seed=seed))
-        audit = replay(res.events)  # a run counts as a success only if its log replays clean
-        per_robot = tuple(RobotTimes(int(r["id"]), tuple(float(r[b]) for b in BEHAVIOURS), int(r["steps"]),
-                                     int(r["ferried"])) for r in res.robots)
-        run = StudyRun(n, seed, res.success and audit.ok, res.failure or audit.first(), res.blocks_placed,
-                       res.blocks_required,
-                       float(res.makespan_s), res.steps, time.perf_counter() - wall, per_robot)
-        log.info("%s: %d robots, seed %d: %s, makespan %.0f s, %d steps", name, n, seed,
-                 "done" if run.success else f"FAILED ({run.failure})", run.makespan_s, run.steps)
+    for done, spec in enumerate(specs, start=1):
+        run = StudyRun.from_record(execute(spec))
         runs.append(run)
         if progress is not None:
-            progress(done, len(jobs), run)
+            progress(done, len(specs), run)
     return StudyResult(name, len(structure), claim, config.timing, tuple(runs))

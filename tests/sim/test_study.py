@@ -260,28 +260,41 @@ def test_parse_robot_counts(text, counts):
 
 
 def test_cli_json_and_files(tmp_path):
+    """A file structure, two robot counts, in this process (--workers 0): the sweep's JSON, one row per
+    run, the study with its fit, and the files (tests/sim/test_sweep.py runs the same on dask)."""
     np.save(tmp_path / "slab.npy", np.ones((4, 4, 1)))
     out = tmp_path / "out"
     result = runner.invoke(app, ["study", "scalability", str(tmp_path / "slab.npy"), "--robots", "1,2",
-                                 "--out", str(out), "--json"])
+                                 "--out", str(out), "--json", "--workers", "0"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
-    assert data["structure"] == "slab" and data["blocks"] == 16 and data["all_completed"]
+    (study,) = data["studies"]
+    assert study["structure"] == "slab" and study["blocks"] == 16 and study["feeds"] == "corner"
+    assert data["all_completed"] and data["engine"] == "this process" and (data["reused"], data["ran"]) == (0, 2)
     assert [(r["robots"], r["seed"]) for r in data["runs"]] == [(1, 0), (2, 0)]
-    assert data["fit"]["degree"] == 1 and len(data["summary"]) == 2
-    assert {p.name for p in out.iterdir()} == {"scalability.csv", "scalability.png", "behaviours.png"}
-    back = StudyResult.from_csv(out / "scalability.csv")
-    assert [r.makespan_s for r in back.runs] == [r["makespan_s"] for r in data["runs"]]
+    assert [(r["robots"], r["seed"]) for r in study["runs"]] == [(1, 0), (2, 0)]
+    assert study["fit"]["degree"] == 1 and len(study["summary"]) == 2
+    assert {p.name for p in out.iterdir()} == {"runs", "sweep.csv", "sweep.parquet", "scalability.png",
+                                              "behaviours.png", "speedup.png"}
+    from smac_opt.sim.sweep import read_table
+
+    back = read_table(out / "sweep.csv")
+    assert back["makespan_s"].tolist() == [r["makespan_s"] for r in data["runs"]]
+    assert back["makespan_s"].tolist() == [r["makespan_s"] for r in study["runs"]]
 
 
-def test_cli_table_and_exit_1_when_a_run_fails(tmp_path, monkeypatch):
-    import smac_opt.sim.study as study_module
-
-    monkeypatch.setattr(study_module, "scalability", lambda *a, **k: _synthetic())
-    result = runner.invoke(app, ["study", "scalability", "plane", "--out", str(tmp_path)])
-    assert result.exit_code == 1
-    assert "3/3" not in result.stdout and "0/1" in result.stdout and "deadlock" in result.stdout
-    assert (tmp_path / "scalability.csv").is_file() and (tmp_path / "behaviours.png").is_file()
+def test_cli_table_and_exit_1_when_a_run_fails(tmp_path):
+    """A structure the planner refuses beside one it builds: exit 1, its rows and reason printed, and
+    every output still written."""
+    result = runner.invoke(app, ["study", "scalability", "stairs", "upside-down-l", "--robots", "1",
+                                 "--out", str(tmp_path), "--workers", "0"])
+    assert result.exit_code == 1, result.output
+    text = " ".join(result.stdout.split())
+    assert "stairs corner 1 1/1" in text and "upside-down-l corner 1 0/1" in text
+    assert "upside-down-l (1 run: 1 robots, feeds corner, seed 0): failed at plan: upside-down-l is not achievable" \
+        in text
+    assert (tmp_path / "sweep.csv").is_file() and (tmp_path / "behaviours.png").is_file()
+    assert (tmp_path / "speedup.png").is_file() and (tmp_path / "sweep.parquet").is_file()
 
 
 def test_cli_out_must_be_a_folder(tmp_path):
@@ -305,3 +318,15 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, message):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("smac: error:") and message in lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_csv_keeps_a_run_refused_at_plan_time(tmp_path):
+    """A refused run has no robots; the per-robot CSV keeps it as one row with the robot columns empty."""
+    study = scalability(structures.upside_down_l(), robots=(1,), name="upside-down-l")
+    (run,) = study.runs
+    assert not run.success and run.per_robot == () and "not achievable" in run.failure
+    assert np.isnan(run.makespan_s) and study.fit is None and study.summary()[0]["completed"] == 0
+    path = study.to_csv(tmp_path / "refused.csv")
+    (back,) = StudyResult.from_csv(path).runs
+    assert (back.robots, back.failure, back.per_robot, back.blocks_required) == (1, run.failure, (), 9)
+    assert np.isnan(back.makespan_s)
