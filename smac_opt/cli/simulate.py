@@ -27,6 +27,8 @@ from .structure import (FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, Scaffold
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png")
 """What `smac simulate --out` writes, all or none."""
+VIEWER_FILE = "run.html"
+"""The 3-D replay (`smac view`), renamed in after `RUN_FILES` (not written if Ctrl-C came during their renames)."""
 
 
 class Interrupted(SmacError):
@@ -77,15 +79,20 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
 
 
 def robots_table(result) -> Table:
+    """Per-robot hours by behaviour, steps, blocks ferried and busy share (moving or gripping, see
+    `sim.metrics`); the title gives the makespan, the feed-aware lower bound, what binds it and the ratio."""
+    bound = result.lower_bound
+    binds = f", {bound.binding.replace('_', ' ')}" if bound is not None else ""
     table = Table(title=f"{'success' if result.success else 'FAILED'}: {result.blocks_placed}/"
                         f"{result.blocks_required} blocks, makespan {result.makespan_s / 3600:.2f} h, "
-                        f"{result.steps} steps (lower bound {result.lower_bound_s / 3600:.2f} h)")
-    for col in ("robot", "Update h", "Move h", "Wait h", "Build h", "Ferry h", "steps", "ferried"):
+                        f"{result.steps} steps (lower bound {result.lower_bound_s / 3600:.2f} h{binds}; "
+                        f"ratio {result.ratio_to_lower_bound:.2f})")
+    for col in ("robot", "Update h", "Move h", "Wait h", "Build h", "Ferry h", "steps", "ferried", "busy"):
         table.add_column(col, justify="right")
     for r in result.robots:
         table.add_row(f"R{r['id']}" + (" (stopped)" if r["stopped"] else ""),
                       *(f"{r[b] / 3600:.2f}" for b in ("Update", "Move", "Wait", "Build", "Ferry")),
-                      str(r["steps"]), str(r["ferried"]))
+                      str(r["steps"]), str(r["ferried"]), f"{r.get('busy_fraction', 0.0):.0%}")
     return table
 
 
@@ -102,8 +109,8 @@ def simulate_cmd(
     feed: FeedOpt = None,
     feed_interval: Annotated[str, typer.Option(
         "--feed-interval", help="Time between the operator's blocks at a feed (e.g. 30s; 0: at once).")] = "0s",
-    out: Annotated[Optional[Path], typer.Option("--out", help="Folder for summary.json, events.jsonl, run.png.")
-                   ] = None,
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", help="Folder for summary.json, events.jsonl, run.png and run.html (3-D replay).")] = None,
     links: Annotated[str, typer.Option(
         "--links", help="Robot links: paper (B = C = 1.506 L) or smac-code (2.143 L, the SMAC authors' robot).")
                      ] = "paper",
@@ -154,7 +161,7 @@ def simulate_cmd(
             console.print(f"[red]{result.failure}[/red]")
         console.print("replay of the event log: " + ("clean" if report.ok else f"[red]{report.first()}[/red]"))
         if out is not None:
-            console.print("wrote " + ", ".join(str(out / name) for name in RUN_FILES))
+            console.print("wrote " + ", ".join(str(out / name) for name in (*RUN_FILES, VIEWER_FILE)))
     if not result.success:
         raise typer.Exit(1)
 
@@ -166,8 +173,11 @@ def write_run(out: Path, summary: dict, result, *, title: str) -> None:
     together, Ctrl-C held off for those renames. A failure or Ctrl-C before
     then leaves nothing new: the hidden folder and any folder made for
     ``out`` are removed. Ctrl-C during the renames is `Interrupted` after them.
+    `VIEWER_FILE` (run.html, `viz.web`) is staged with them and renamed in last.
     """
     from ..viz import plot_run, save_figure
+    from ..viz.scene import run_scene
+    from ..viz.web import write_html
 
     missing = [f for f in (out, *out.parents) if not f.exists()]  # deepest first
     stage = None
@@ -178,11 +188,14 @@ def write_run(out: Path, summary: dict, result, *, title: str) -> None:
             json.dump(summary, fh, indent=2)
         result.write_events(stage / "events.jsonl")
         save_figure(plot_run(result, title=title), stage / "run.png")
+        write_html(run_scene(result.events, title=title), stage / VIEWER_FILE)
     except BaseException:
         _remove_written(stage, missing)
         raise
     try:
         pressed = _move_in(stage, out)
+        if not pressed:
+            os.replace(stage / VIEWER_FILE, out / VIEWER_FILE)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     if pressed:

@@ -49,7 +49,7 @@ def test_one_block_trace_is_exact():
     assert (picked["start"], picked["cell"], picked["stance"], picked["foot"]) == (3.0, [-1, -1, 0], "1,0,-1,+z", 2)
     assert (placed["start"], placed["attach"], placed["foot"]) == (36.0, "0,0,-1,+z", 2)
     assert r.robots[0]["Update"] == 6.0 and r.robots[0]["Build"] == 60.0 and r.makespan_s == 66.0
-    assert r.success and r.lower_bound_s == 60.0
+    assert r.success and r.lower_bound_s == 66.0  # the feed-aware bound (`sim.bounds`) is this run: tight
     assert replayed(r).placed == 1
 
 
@@ -189,7 +189,7 @@ def test_a_slow_operator_sets_the_pace():
     r = simulate(plan, config=SimConfig(feed_interval_s=1000.0))
     fed = [e["t"] for e in r.events if e["event"] == "fed"]
     assert fed == [1000.0 * (k + 1) for k in range(4)]  # one block every 1000 s, the first after 1000 s
-    assert r.lower_bound_s == 4000.0 and r.success
+    assert r.lower_bound_s == 4061.0 and r.success  # the 4th block, fed at 4000: pick, Update, place
     assert replayed(r).makespan_s == r.makespan_s
     assert 4000.0 < r.makespan_s < 4000.0 + 1000.0  # the last block is placed soon after it is fed
 
