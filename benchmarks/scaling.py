@@ -43,6 +43,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=1, help="seeds per point, from --seed (default 1)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--claim", default="auction", help="auction (paper) or optimal")
+    ap.add_argument("--feeding", default="brigade", help="brigade (paper) or lean (planning.plan.FEEDING)")
     ap.add_argument("--timing", default="paper", help="paper (40 s per step) or ompl")
     ap.add_argument("--out", help="folder to keep each run in (a rerun reuses them) and the table")
     ap.add_argument("--workers", type=int, help="local cluster workers (0: in this process); default one per core")
@@ -56,13 +57,14 @@ def main() -> None:
     counts = parse_robot_counts(args.robots)
     t0 = time.perf_counter()
     result = sweep(names, robots=counts, feeds=feeds, seeds=args.seeds,
-                   claim=args.claim, config=SimConfig(timing=args.timing, seed=args.seed), out=args.out,
-                   client=args.scheduler, workers=args.workers, fresh=args.fresh)
+                   claim=args.claim, feeding=args.feeding, config=SimConfig(timing=args.timing, seed=args.seed),
+                   out=args.out, client=args.scheduler, workers=args.workers, fresh=args.fresh)
     wall = time.perf_counter() - t0
     table = result.table()
     print(f"{len(table)} runs ({result.reused} reused, {result.ran} ran"
           + (f" on {result.engine}" if result.ran else "") + f") in {wall:.0f} s wall; "
-          f"{args.claim} claims, {args.timing} timing, seeds {args.seed}..{args.seed + args.seeds - 1}; "
+          f"{args.claim} claims, {args.feeding} feeding, {args.timing} timing, "
+          f"seeds {args.seed}..{args.seed + args.seeds - 1}; "
           f"python {platform.python_version()} on {platform.machine()}")
     sp = speedups(table)
     for name in dict.fromkeys(table["structure"]):

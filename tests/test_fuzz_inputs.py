@@ -376,8 +376,8 @@ def bad_arguments() -> list[Case]:
 COMMANDS = {
     "check": (("check", "pyramid"), ("--pitch", "--up-axis")),
     "show": (("show", "arch", "--out", "x.png"), ("--out", "--pitch", "--up-axis")),
-    "plan": (("plan", "cube", "--robots", "2"), ("--robots", "--claim", "--feed", "--divisions", "--time-limit",
-                                                 "--seed", "--save", "--plot", "--pitch", "--up-axis")),
+    "plan": (("plan", "cube", "--robots", "2"), ("--robots", "--claim", "--feed", "--feeding", "--divisions",
+                                                 "--time-limit", "--seed", "--save", "--plot", "--pitch", "--up-axis")),
     "navigate": (NAV, ("--from", "--to", "--planner", "--cost", "--weight", "--engage", "--disengage", "--seed",
                        "--out", "--plot")),
     "size-links": (("size-links",), ("--block-side", "--clearance", "--solve-for", "--a-over-l", "--b-over-l",
@@ -386,8 +386,8 @@ COMMANDS = {
                                                      "--safety-factor", "--catalog", "--b-over-l", "--starts",
                                                      "--seed")),
     "study": (("study", "scalability", "tower", "--out", "st", "--robots", "1"),
-              ("--robots", "--seeds", "--seed", "--claim", "--timing", "--margin", "--out")),
-    "simulate": (("simulate", "tower", "--robots", "1"), ("--faults", "--pitch", "--up-axis")),
+              ("--robots", "--seeds", "--seed", "--claim", "--feeding", "--feeds", "--timing", "--margin", "--out")),
+    "simulate": (("simulate", "tower", "--robots", "1"), ("--faults", "--feeding", "--pitch", "--up-axis")),
 }
 NASTY = ("nan", "inf", "-inf", "-1", "0", "1e308", "1e-308", "1e400", str(2**63), str(2**64), str(-2**63 - 1),
          "99999999999999999999", "", " ", "abc", "10**10**10", "1-99999999999", ",", "0,0", "1,2,3,4,5",

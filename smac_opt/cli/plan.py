@@ -17,8 +17,8 @@ from .output import (
     MAX_ROBOTS, check_count, check_distinct, check_figure_path, check_file_path, check_number, console, emit_json,
     seed_option,
 )
-from .structure import (FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
-                        scaffold_for, site_for, structure_name)
+from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
+                        StructureArg, UpAxisOpt, check_feeding, scaffold_for, site_for, structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -30,6 +30,7 @@ def plan(
     robots: Annotated[int, typer.Option("--robots", help="Number of inchworm robots.")],
     claim: Annotated[str, typer.Option("--claim", help="Claim rule: auction (paper) or optimal.")] = "auction",
     feed: FeedOpt = None,
+    feeding: FeedingOpt = "brigade",
     divisions: Annotated[str, typer.Option("--divisions", help="Division method: auto, milp or graph.")] = "auto",
     time_limit: Annotated[float, typer.Option(
         "--time-limit", help="Seconds per division MILP (more than 0, at most 86400).")] = 10.0,
@@ -55,6 +56,7 @@ def plan(
         raise InvalidInputError(f"--claim {claim!r}: choose one of {', '.join(CLAIM_RULES)}")
     if divisions not in METHODS:
         raise InvalidInputError(f"--divisions {divisions!r}: choose one of {', '.join(METHODS)}")
+    check_feeding(feeding)
     check_number(time_limit, "--time-limit", low=0.0, high=MAX_TIME_LIMIT_S, low_open=True, unit="s")
     check_file_path(save, "--save")
     check_figure_path(plot, "--plot")
@@ -68,7 +70,7 @@ def plan(
                              time_limit=time_limit)
     site = site_for(s, robots, feeds=feed, seed=seed, scaffold=temporary)
     result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
-                               scaffold=temporary)
+                               scaffold=temporary, feeding=feeding)
     if save is not None:
         with atomic_write(save) as fh:
             fh.write(result.to_json())

@@ -21,14 +21,12 @@ from ..formats import atomic_write, load_structure
 from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
-from .structure import (FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt, StructureArg, UpAxisOpt,
-                        scaffold_for, site_for, structure_name)
+from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
+                        StructureArg, UpAxisOpt, check_feeding, scaffold_for, site_for, structure_name)
 
 MAX_ROBOTS = 256
-RUN_FILES = ("summary.json", "events.jsonl", "run.png")
-"""What `smac simulate --out` writes, all or none."""
-VIEWER_FILE = "run.html"
-"""The 3-D replay (`smac view`), renamed in after `RUN_FILES` (not written if Ctrl-C came during their renames)."""
+RUN_FILES = ("summary.json", "events.jsonl", "run.png", "run.html")
+"""What `smac simulate --out` writes, all or none (run.html: the 3-D replay, `smac view`)."""
 
 
 class Interrupted(SmacError):
@@ -52,11 +50,12 @@ def geometry_named(name: str):
 
 def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str, faults: str | None,
                    show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper", scaffold=None,
-                   feeds=None):
+                   feeds=None, feeding: str = "brigade"):
     """Plan (every task checked with the real kinematics, or refused) and simulate; returns
     (plan, result). Every option is checked before the plan is made. Shared by `smac simulate`
     and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with and take out;
-    ``feeds``: the ``--feed`` texts (`structure.parse_feeds`), None for the default."""
+    ``feeds``: the ``--feed`` texts (`structure.parse_feeds`), None for the default; ``feeding``:
+    brigade or lean (`planning.plan.FEEDING`)."""
     from ..planning import plan_construction
     from ..planning.claims import CLAIM_RULES
     from ..sim import Faults, SimConfig, simulate
@@ -65,12 +64,14 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
     config = SimConfig(timing=timing, seed=seed, feed_interval_s=feed_interval_s)
     if claim not in CLAIM_RULES:
         raise InvalidInputError(f"unknown claim rule {claim!r}; expected one of {', '.join(CLAIM_RULES)}")
+    check_feeding(feeding)
     site = site_for(structure, robots, seed=seed, feeds=feeds, scaffold=scaffold)
     fault_spec = Faults.parse(faults).check(structure, robots, floor=site.floor.columns())
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True, disable=not show_progress) as bar:
         bar.add_task("planning (every grip and walk checked)", total=None)
-        plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold)
+        plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold,
+                                 feeding=feeding)
         bar.update(bar.task_ids[0], visible=False)
         task = bar.add_task("placing blocks", total=plan.blocks)
         result = simulate(plan, geometry, config=config, faults=fault_spec,
@@ -107,6 +108,7 @@ def simulate_cmd(
     faults: Annotated[Optional[str], typer.Option(
         "--faults", help="e.g. step=0.2,loss=0.05,robot=1@600,block=3:4:0@900")] = None,
     feed: FeedOpt = None,
+    feeding: FeedingOpt = "brigade",
     feed_interval: Annotated[str, typer.Option(
         "--feed-interval", help="Time between the operator's blocks at a feed (e.g. 30s; 0: at once).")] = "0s",
     out: Annotated[Optional[Path], typer.Option(
@@ -138,9 +140,9 @@ def simulate_cmd(
         show = not json_out and sys.stdout.isatty()
         plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
                                       show_progress=show, feed_interval_s=interval, links=links,
-                                      scaffold=temporary, feeds=feed)
+                                      scaffold=temporary, feeds=feed, feeding=feeding)
         report = replay(result.events)
-        summary = {"structure": name, "robots_count": robots, "seed": seed, "claim": claim,
+        summary = {"structure": name, "robots_count": robots, "seed": seed, "claim": claim, "feeding": plan.feeding,
                    "timing": timing, "links": links, **result.to_dict(),
                    **({} if temporary is None else {"scaffold": temporary.to_dict()}),
                    "replay": {"ok": report.ok, "first_violation": report.first()}}
@@ -161,7 +163,7 @@ def simulate_cmd(
             console.print(f"[red]{result.failure}[/red]")
         console.print("replay of the event log: " + ("clean" if report.ok else f"[red]{report.first()}[/red]"))
         if out is not None:
-            console.print("wrote " + ", ".join(str(out / name) for name in (*RUN_FILES, VIEWER_FILE)))
+            console.print("wrote " + ", ".join(str(out / name) for name in RUN_FILES))
     if not result.success:
         raise typer.Exit(1)
 
@@ -173,7 +175,6 @@ def write_run(out: Path, summary: dict, result, *, title: str) -> None:
     together, Ctrl-C held off for those renames. A failure or Ctrl-C before
     then leaves nothing new: the hidden folder and any folder made for
     ``out`` are removed. Ctrl-C during the renames is `Interrupted` after them.
-    `VIEWER_FILE` (run.html, `viz.web`) is staged with them and renamed in last.
     """
     from ..viz import plot_run, save_figure
     from ..viz.scene import run_scene
@@ -188,14 +189,12 @@ def write_run(out: Path, summary: dict, result, *, title: str) -> None:
             json.dump(summary, fh, indent=2)
         result.write_events(stage / "events.jsonl")
         save_figure(plot_run(result, title=title), stage / "run.png")
-        write_html(run_scene(result.events, title=title), stage / VIEWER_FILE)
+        write_html(run_scene(result.events, title=title), stage / "run.html")
     except BaseException:
         _remove_written(stage, missing)
         raise
     try:
         pressed = _move_in(stage, out)
-        if not pressed:
-            os.replace(stage / VIEWER_FILE, out / VIEWER_FILE)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     if pressed:

@@ -63,8 +63,11 @@ def list_structures(json_out: Annotated[bool, typer.Option("--json", help="Print
 
 
 FeedOpt = Annotated[Optional[list[str]], typer.Option(
-    "--feed", help="Feeding location X,Y on the floor beside the structure, or 'sides' (one feed at the middle "
-                   "of each side); repeat for several. Default: the floor's low corner.")]
+    "--feed", help="Feeding location X,Y on the floor beside the structure, or a layout: 'sides' (one feed at "
+                   "the middle of each side) or 'corner'; repeat for several. Default: the floor's low corner.")]
+FeedingOpt = Annotated[str, typer.Option(
+    "--feeding", help="brigade (paper: the feeding division's robot carries blocks to the next division) or "
+                      "lean (a robot at the feed hands blocks out in place; builders fetch them).")]
 ScaffoldOpt = Annotated[bool, typer.Option(
     "--scaffold", help="Plan temporary blocks that make it buildable, and their removal order.")]
 ScaffoldMethodOpt = Annotated[Optional[str], typer.Option(
@@ -101,6 +104,14 @@ def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
     if feeds and isinstance(feeds[0], str):
         feeds = parse_feeds(feeds, ground, margin)
     return Site.default(ground, robots, feeds=feeds, seed=seed, margin=margin)
+
+
+def check_feeding(feeding: str) -> str:
+    from ..planning.plan import FEEDING
+
+    if feeding not in FEEDING:
+        raise InvalidInputError(f"--feeding {feeding!r}: choose one of {', '.join(FEEDING)}")
+    return feeding
 
 
 def parse_feeds(texts, structure, margin: int = 1):

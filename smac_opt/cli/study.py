@@ -18,7 +18,7 @@ from ..errors import InvalidInputError
 from ..formats import load_structure
 from . import _SmacGroup, app
 from .output import MAX_ROBOTS, check_count, check_folder_path, check_seed, console, emit_json, seed_option
-from .structure import PitchOpt, UpAxisOpt, structure_name
+from .structure import FeedingOpt, PitchOpt, UpAxisOpt, check_feeding, structure_name
 
 study = typer.Typer(cls=_SmacGroup, help="Studies over many runs (paper §V).", no_args_is_help=True)
 app.add_typer(study, name="study")
@@ -79,6 +79,7 @@ def scalability_cmd(
         "--seeds", help="Runs per robot count and feed configuration (seeds SEED .. SEED+K-1), 1 to 1000.")] = 1,
     seed: Annotated[int, seed_option("First seed (robot starts and the run's draws).")] = 0,
     claim: Annotated[str, typer.Option("--claim", help="auction (paper) or optimal.")] = "auction",
+    feeding: FeedingOpt = "brigade",
     timing: Annotated[str, typer.Option(
         "--timing", help="paper: 40 s per step; ompl: planned motions + 20 s engage + 10 s disengage.")] = "paper",
     margin: Annotated[int, typer.Option(
@@ -144,9 +145,9 @@ def scalability_cmd(
         named[name] = load_structure(source, up_axis=up_axis, pitch=pitch)
 
     t0 = time.perf_counter()
-    kwargs = {"robots": counts, "feeds": configs or ("corner",), "seeds": seeds, "claim": claim, "config": config,
-              "margin": margin, "out": out, "client": scheduler, "workers": workers,
-              "connect_timeout": connect_timeout, "fresh": fresh}
+    kwargs = {"robots": counts, "feeds": configs or ("corner",), "seeds": seeds, "claim": claim,
+              "feeding": check_feeding(feeding), "config": config, "margin": margin, "out": out,
+              "client": scheduler, "workers": workers, "connect_timeout": connect_timeout, "fresh": fresh}
     if json_out or not console.is_terminal:
         result = sweep(named, **kwargs)
     else:

@@ -41,14 +41,23 @@ from .tasks import Task
 
 WALK_TRIES = 4
 """Candidate stances whose grip passes that are tried with Face* before giving up on a block."""
+LEAN_CELLS = 1
+"""Hand-off cells a feeder keeps per receiver. Two, used in turn, would let it set the next block
+down while the receiver is on its way to the last, but the cells kept then wall in the feed
+(pyramid-316 with 4 and 8 robots: no lean plan, `plan_construction` falls back to the brigade)."""
+EST_STEP_S = 40.0
+"""Plan-time estimate of an inching step (paper §V-B), for the order blocks are fed in."""
+EST_HANDLING_S = 35.0
+"""Plan-time estimate of a pick or place: one engage and one disengage, and the Update before it."""
 
 
 class TaskBuilder:
     """Emits tasks for one plan; ``begin_layer`` and ``begin_round`` set the context."""
 
     def __init__(self, site: Site, reach: PlacementReach, blueprint: Collection[Cell],
-                 geometry: InchwormGeometry | None = None, *, seed: int = 0):
+                 geometry: InchwormGeometry | None = None, *, seed: int = 0, lean: bool = False):
         self.site = site
+        self.lean = lean                                      # lean feeding (`deliver`); False: the brigade
         self.state = BuildState(site, blueprint)
         self.stances = StanceChooser(self.state, reach)
         self.work = Worksite(site.floor, geometry, seed=seed)
@@ -63,6 +72,10 @@ class TaskBuilder:
         self.pivots: set[Column] = set()
         self.total = len(blueprint)
         self.refilled: dict[Column, Cell] = {}                # feed -> the operator's next block, set down
+        self._lean: dict[int, dict[int, list[Column]]] = {}   # feeder -> receiver -> its hand-off columns
+        self._kept: set[Cell] = set()                         # their cells, planned as if a block lay there
+        self.clock: dict[int, float] = {r: 0.0 for r in range(site.robots)}   # estimated time each is done (s)
+        self._cell_clock: dict[Cell, float] = {}              # estimated time a cell's last pick/place ends
 
     # ---- context -------------------------------------------------------------
     def begin_layer(self, z: int, cells: Collection[Cell]) -> None:
@@ -74,6 +87,9 @@ class TaskBuilder:
         self.claim = dict(claims)
         self.homes = dict(homes)
         self.pivots = {(c[0], c[1]) for _, c in self.homes.values()}
+        self._lean.clear()
+        for cell in list(self._kept):
+            self._unkeep(cell)
 
     # ---- feasibility ---------------------------------------------------------
     def _ranked(self, robot: int, target: Cell, avoid: Collection[Column] = ()) -> list[Face]:
@@ -165,8 +181,21 @@ class TaskBuilder:
             self.feet[robot] = nav.path.steps[-1].moving_foot
         self.state.move(robot, stance)
         travel = 0 if nav is None else nav.path.inching
+        self._clock(robot, kind, cell, travel)
         self.tasks.append(Task(len(self.tasks), robot, kind, purpose, stance, cell, attach, block,
                                self.layer, self.claim.get(robot), travel))
+
+    def _clock(self, robot: int, kind: str, cell: Cell | None, travel: int) -> None:
+        """Advance the estimate of when ``robot`` is done (`clock`, s): the walk at `EST_STEP_S` a
+        step, then a pick or place of `EST_HANDLING_S`, which waits for the cell: a pick until its
+        block was set down there, a place until the block there before was taken."""
+        start = self.clock[robot] + travel * EST_STEP_S
+        if cell is not None:
+            start = max(start, self._cell_clock.get(cell, 0.0))
+        end = start + (EST_HANDLING_S if kind != "move" else 0.0)
+        self.clock[robot] = end
+        if cell is not None:
+            self._cell_clock[cell] = end
 
     def move_toward(self, robot: int, target: Cell, purpose: str, avoid: Collection[Column] = (),
                     park: bool = False) -> None:
@@ -243,7 +272,10 @@ class TaskBuilder:
         return cell
 
     def finish(self) -> None:
-        """Take away blocks set down at feeds that no delivery used (several feeds)."""
+        """Take away blocks set down at feeds that no delivery used (several feeds), and the
+        stand-ins of kept hand-off cells."""
+        for cell in list(self._kept):
+            self._unkeep(cell)
         for cell in self.refilled.values():
             self.state.take(cell)
             self.work.take(cell)
@@ -321,8 +353,95 @@ class TaskBuilder:
                 continue
             yield cell
 
-    def _hand_over(self, carrier: int, receiver: int, u: int, s: int, block: int, ferry: FerryNetwork
-                   ) -> bool:
+    def lean_cells(self, carrier: int, receiver: int, toward: Cell) -> Iterable[Cell]:
+        """Cells the carrier can set a block on without a step (within the reach model of its
+        stance), for ``receiver``: the `LEAN_CELLS` kept for it, the one used longest ago first
+        (until it has them all, new ones nearest ``toward`` first). Never a cell still to build, a
+        feed, a pivot or a robot's column; a new one is not next to (8-neighbours) a cell kept for another
+        receiver, so that blocks lying there do not wall in the feed."""
+        st, here = self.state, self.state.stance[carrier].cell
+        kept = self._lean.setdefault(carrier, {})
+        mine = kept.setdefault(receiver, [])
+        crowd = [c for r, cols in kept.items() if r != receiver for c in cols]
+        r2 = self.stances.reach.radius ** 2
+        disk = [(here[0] + dx, here[1] + dy) for dx, dy in self.stances.reach.offsets if dx * dx + dy * dy <= r2]
+        disk.sort(key=lambda c: ((c[0] - toward[0]) ** 2 + (c[1] - toward[1]) ** 2, c))
+        fresh = [c for c in disk if c not in mine and all(max(abs(c[0] - o[0]), abs(c[1] - o[1])) > 1 for o in crowd)]
+        for col in (fresh + mine if len(mine) < LEAN_CELLS else mine + fresh):
+            if col not in st.floor or col in st.feeds or col in self.pivots or st.standing_on(col):
+                continue
+            cell = (col[0], col[1], st.height(col))
+            if cell in self.remaining or (cell in st.loose and cell not in self._kept):
+                continue
+            yield cell
+
+    def _keep_lean(self, carrier: int, receiver: int, col: Column) -> None:
+        mine = self._lean[carrier][receiver]
+        if col in mine:
+            mine.remove(col)
+        mine.append(col)
+        del mine[:-LEAN_CELLS]
+
+    def _hand_over_lean(self, carrier: int, receiver: int, division: int, target: Cell, block: int) -> bool:
+        """The carrier, which has just picked at a feed, sets the block down without a step on a
+        cell (`lean_cells`) the receiver can walk to, pick it from and carry it on from to
+        ``target``: a feeder picks, swings and hands off in place, and the builder fetches.
+        The cells kept for hand-offs are planned as if a block lay on each (`_keep`), so every walk
+        of the round goes around them; False when no cell works."""
+        here = self.state.stance[carrier]
+        for k, hand in enumerate(self.lean_cells(carrier, receiver, self.homes[division][1])):
+            if k >= WALK_TRIES:
+                break
+            was_kept = hand in self._kept
+            self._unkeep(hand)
+            take = None
+            if self.work.grip(here, top_face((hand[0], hand[1], hand[2] - 1)), holding=True) is None:
+                take = self._reach(receiver, self._ranked(receiver, hand), top_face(hand), False, Counter(),
+                                   tries=1, make_way=False)
+            if take is not None and take[0] != here and self._carries_on(receiver, take, target):
+                self._keep_lean(carrier, receiver, hand[:2])
+                self.place(carrier, hand, "handoff", block, found=(here, None))
+                self.pick(receiver, hand, "handoff", block, found=take)
+                self._keep(hand)
+                return True
+            if was_kept:
+                self._keep(hand)
+        return False
+
+    def _carries_on(self, robot: int, take: tuple[Face, Navigation | None], target: Cell) -> bool:
+        """Could ``robot``, standing at ``take``'s stance with a block, walk to a stance that sets
+        it into ``target``? (Checked before a lean hand-off is planned; nothing is emitted.)"""
+        attach = self.state.attach_face(target)
+        if attach is None:
+            return False
+        here, foot = self.state.stance[robot], self.feet[robot]
+        nav = take[1]
+        self.state.move(robot, take[0])
+        if nav is not None and nav.path.steps:
+            self.feet[robot] = nav.path.steps[-1].moving_foot
+        self.holding[robot] = -1
+        try:
+            found = self._reach(robot, self._ranked(robot, target), attach, True, Counter(), make_way=False)
+            return found is not None
+        finally:
+            del self.holding[robot]
+            self.feet[robot] = foot
+            self.state.move(robot, here)
+
+    def _keep(self, cell: Cell) -> None:
+        """Plan as if a block lay on the kept hand-off ``cell`` (a stand-in, serial -1)."""
+        if cell not in self.state.loose and not self.state.standing_on(cell[:2]):
+            self.state.put(cell, top_face((cell[0], cell[1], cell[2] - 1)), loose=True, block=-1)
+            self.work.add(cell, loose=True, block=-1)
+            self._kept.add(cell)
+
+    def _unkeep(self, cell: Cell) -> None:
+        if cell in self._kept:
+            self._kept.discard(cell)
+            self.state.take(cell)
+            self.work.take(cell)
+
+    def _hand_over(self, carrier: int, receiver: int, u: int, s: int, block: int, ferry: FerryNetwork) -> bool:
         """Hand the block from ``carrier`` to ``receiver`` at the first free cell both can really
         work from (the carrier places, the receiver picks); False when there is none."""
         for k, hand in enumerate(self.handoff_cells(u, s, ferry)):
@@ -342,19 +461,33 @@ class TaskBuilder:
         return False
 
     def deliver(self, target: Cell, division: int, route: Sequence[int], staffed: Mapping[int, int],
-                feed: Column, ferry: FerryNetwork) -> None:
+                feed: Column, ferry: FerryNetwork, feeder: int | None = None) -> None:
         """Feed one block and carry it along ``route`` (division ids from the feeding division)
-        to ``target``: each staffed division's robot carries it to a hand-off toward the next staffed
-        division; unstaffed divisions are crossed by the carrier; if no hand-off cell works the
-        carrier goes on itself."""
+        to ``target``. The robot at the feed (``feeder``, a robot without a division this round,
+        else the feeding division's) picks it and, where its reach allows, hands it in place to the
+        division's robot, who fetches it (lean feeding): always from a ``feeder``, else when the
+        estimate says the robot at the feed is busier than the builder (`clock`). Otherwise each
+        staffed division's robot carries it to a hand-off toward the next staffed division (the
+        paper's brigade; a feeder without a division hands it toward the feeding division);
+        unstaffed divisions are crossed by the carrier; if no hand-off cell works the carrier goes
+        on itself."""
         block = self.blocks
         self.blocks += 1
         chain = [d for d in route if d in staffed]
         if not chain or chain[-1] != division:
             raise RuntimeError(f"planner bug: division {division} is not staffed")
         cell = self._fed(feed, block)
-        carrier = staffed[chain[0]]
+        carrier = staffed[chain[0]] if feeder is None else feeder
         self.pick(carrier, cell, "feed", block)
+        builder = staffed[division]
+        lean = self.lean and carrier != builder and (feeder is not None
+                                                      or self.clock[carrier] >= self.clock[builder])
+        if lean and self._hand_over_lean(carrier, builder, division, target, block):
+            self.place(builder, target, "build", block)       # the builder fetched it from the feeder
+            return
+        if carrier != staffed[chain[0]] and self._hand_over(carrier, staffed[chain[0]], chain[0], chain[0], block,
+                                                            ferry):
+            carrier = staffed[chain[0]]
         pos = {d: k for k, d in enumerate(route)}
         for s in chain[1:]:
             if self._hand_over(carrier, staffed[s], route[pos[s] - 1], s, block, ferry):

@@ -17,10 +17,22 @@ Per layer, bottom-up:
    claimed (`claims`: the paper's auction and the optimal bottleneck
    assignment are both computed on the same travel costs; ``claim`` picks
    which one is used); robots disperse to their divisions; blocks are fed
-   one at a time, round-robin over the claimed divisions in queue order,
-   each ferried along its route and placed in the division's spiral order
-   (`placement`). The round ends when its divisions are built; idle robots
-   (more robots than divisions) wait on faces nothing will be built on.
+   one at a time and ferried along their routes, placed in each division's
+   spiral order (`placement`). The round ends when its divisions are built.
+   How blocks leave the feed (``feeding``, `FEEDING`):
+
+   * ``brigade`` (the paper's): round-robin over the claimed divisions in
+     queue order; the feeding division's robot carries each block to the
+     border of the next staffed division on its route, and so on. Idle
+     robots (more robots than divisions) wait on faces nothing will be
+     built on.
+   * ``lean``: each block goes to the division whose robot the plan's time
+     estimate (`TaskBuilder.clock`: 40 s a step, 35 s a pick or place) has
+     done first; a robot left without a division stays at the feed, picks
+     and, without a step, sets the block down where the builder fetches it
+     (`TaskBuilder.deliver`); the feeding division's robot does the same
+     while the estimate says it is the busier one. A lean plan that walls a
+     robot in is made again as a brigade (``ConstructionPlan.feeding``).
 
 Assumptions where the paper is silent: a robot's claim cost is its
 wavefront travel to the division's centre column (over any climb: it walks
@@ -46,7 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design.geometry import InchwormGeometry
-from ..errors import InvalidInputError
+from ..errors import InfeasiblePlanError, InvalidInputError
 from ..lattice import Cell, Structure
 from ..navigation.surface import Surface
 from ..navigation.worksite import carry_climb
@@ -66,6 +78,11 @@ log = logging.getLogger(__name__)
 SCAFFOLD_MARGIN = 3
 """Floor columns around a structure built with scaffold: a block pulled out sideways is gripped
 from a stance three columns out, in line with the pull (measured with `Worksite.removal`)."""
+FEEDING = ("brigade", "lean")
+"""brigade: the feeding division's robot carries each block to its border, robots hand it on
+(paper §IV-A); lean: a robot at the feed hands blocks out in place, builders fetch them, and a
+robot with no division feeds (`TaskBuilder.deliver`), blocks going to whoever the estimate says is
+free first."""
 PLAN_FORMAT = "smac_opt.construction_plan"
 PLAN_VERSION = 1
 
@@ -202,6 +219,9 @@ class ConstructionPlan:
     layers: tuple[LayerPlan, ...]
     wall_time: float
     scaffold: ScaffoldPlan | None = None
+    feeding: str = "brigade"
+    """How blocks leave the feeds (`FEEDING`): "brigade" (the paper's), or "lean"; a plan asked
+    for lean feeding that walled a robot in is made again as a brigade and says so."""
 
     @property
     def robots(self) -> int:
@@ -240,6 +260,7 @@ class ConstructionPlan:
                         "total": sum(r.auction.total_cost for r in rounds)},
             "optimal": {"max_sum": sum(r.optimal.max_cost for r in rounds),
                         "total": sum(r.optimal.total_cost for r in rounds)},
+            "feeding": self.feeding,
             "division_solves": [{"z": layer.z, "method": layer.solve.method, "status": layer.solve.status,
                                  "count": layer.solve.count, "gap": layer.solve.gap,
                                  "wall_time": layer.solve.wall_time} for layer in self.layers],
@@ -253,7 +274,7 @@ class ConstructionPlan:
         return {"format": PLAN_FORMAT, "version": PLAN_VERSION, "name": self.name, "blocks": self.blocks,
                 "site": self.site.to_dict(), "claim_rule": self.claim_rule,
                 "division_method": self.division_method, "reach_radius": self.reach_radius,
-                "max_division_size": self.max_division_size, "wall_time": self.wall_time,
+                "max_division_size": self.max_division_size, "wall_time": self.wall_time, "feeding": self.feeding,
                 "layers": [layer.to_dict() for layer in self.layers],
                 **({} if self.scaffold is None else {"scaffold": self.scaffold.to_dict()})}
 
@@ -264,7 +285,8 @@ class ConstructionPlan:
         return cls(d["name"], int(d["blocks"]), Site.from_dict(d["site"]), d["claim_rule"], d["division_method"],
                    float(d["reach_radius"]), int(d["max_division_size"]),
                    tuple(LayerPlan.from_dict(x) for x in d["layers"]), float(d["wall_time"]),
-                   None if d.get("scaffold") is None else ScaffoldPlan.from_dict(d["scaffold"]))
+                   None if d.get("scaffold") is None else ScaffoldPlan.from_dict(d["scaffold"]),
+                   d.get("feeding", "brigade"))
 
     def to_json(self, indent: int | None = None) -> str:
         return json.dumps(self.to_dict(), indent=indent)
@@ -283,7 +305,7 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
                       reach: PlacementReach | None = None, max_division_size: int | None = None,
                       milp_max_cells: int = DEFAULT_MILP_MAX_CELLS, time_limit: float = 10.0,
                       mip_rel_gap: float = 0.0, seed: int = 0, name: str = "structure",
-                      scaffold: Scaffold | None = None) -> ConstructionPlan:
+                      scaffold: Scaffold | None = None, feeding: str = "brigade") -> ConstructionPlan:
     """Plan the construction of ``structure`` (see the module docstring).
 
     ``robots`` (default 4, or the site's count) robots start where ``site`` says (default
@@ -296,13 +318,16 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
 
     ``scaffold`` (`planning.scaffold.plan_scaffold` of ``structure``): its blocks are built with
     the structure, layer by layer, and taken out in its removal order once everything is built;
-    ``blocks`` then counts every placement, scaffold included.
+    ``blocks`` then counts every placement, scaffold included. ``feeding``: "brigade" (paper)
+    or "lean" (module docstring, step 4).
     """
     t0 = time.perf_counter()
     if claim not in CLAIM_RULES:
         raise InvalidInputError(f"unknown claim rule {claim!r}; expected one of {', '.join(CLAIM_RULES)}")
     if divisions not in METHODS:
         raise InvalidInputError(f"unknown division method {divisions!r}; expected one of {', '.join(METHODS)}")
+    if feeding not in FEEDING:
+        raise InvalidInputError(f"unknown feeding {feeding!r}; expected one of {', '.join(FEEDING)}")
     if not (math.isfinite(time_limit) and time_limit > 0):
         raise InvalidInputError(f"time_limit must be a finite number of seconds > 0, got {time_limit!r}")
     target = structure
@@ -317,16 +342,23 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     site.validate(structure)
     reach = reach or placement_reach(geometry)
     size = reach.capacity if max_division_size is None else int(max_division_size)
-    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed)
-    layers: list[LayerPlan] = []
-    for z in range(structure.layers):
-        cells = structure.layer(z)
-        ld = make_divisions(cells, reach, method=divisions, max_size=size, milp_max_cells=milp_max_cells,
-                            time_limit=time_limit, mip_rel_gap=mip_rel_gap)
-        first_id = sum(len(layer.divisions) for layer in layers)
-        layers.append(_plan_layer(z, cells, ld, builder, site, claim, first_id))
-        log.info("layer %d: %d cells, %d divisions (%s, %s), %d rounds", z, len(cells), len(ld.divisions),
-                 ld.solve.method, ld.solve.status, len(layers[-1].rounds))
+    solved: dict[int, LayerDivisions] = {}
+
+    def divisions_of(z: int) -> LayerDivisions:
+        if z not in solved:
+            solved[z] = make_divisions(structure.layer(z), reach, method=divisions, max_size=size,
+                                       milp_max_cells=milp_max_cells, time_limit=time_limit, mip_rel_gap=mip_rel_gap)
+        return solved[z]
+
+    try:
+        builder, layers = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of,
+                                       lean=feeding == "lean")
+    except InfeasiblePlanError as exc:
+        if feeding != "lean":
+            raise
+        log.info("lean feeding: %s; planned again with the brigade", exc)   # blocks at hand-offs wall a robot in
+        feeding = "brigade"
+        builder, layers = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of, lean=False)
     builder.finish()
     planned_scaffold = None
     if scaffold is not None:
@@ -343,7 +375,21 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     if builder.state.built != set(target.cells):
         raise RuntimeError("planner bug: the plan does not build the blueprint exactly")
     return ConstructionPlan(name, len(structure), site, claim, divisions, reach.radius, size, tuple(layers),
-                            time.perf_counter() - t0, planned_scaffold)
+                            time.perf_counter() - t0, planned_scaffold, feeding)
+
+
+def _plan_layers(structure: Structure, site: Site, reach: PlacementReach, geometry, seed: int, claim: str,
+                 divisions_of, *, lean: bool) -> tuple[TaskBuilder, list[LayerPlan]]:
+    """Every layer, bottom-up, with a fresh `TaskBuilder` (``lean``: lean feeding, `FEEDING`)."""
+    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed, lean=lean)
+    layers: list[LayerPlan] = []
+    for z in range(structure.layers):
+        ld = divisions_of(z)
+        first_id = sum(len(layer.divisions) for layer in layers)
+        layers.append(_plan_layer(z, structure.layer(z), ld, builder, site, claim, first_id))
+        log.info("layer %d: %d cells, %d divisions (%s, %s), %d rounds", z, len(structure.layer(z)),
+                 len(ld.divisions), ld.solve.method, ld.solve.status, len(layers[-1].rounds))
+    return builder, layers
 
 
 @dataclass(frozen=True)
@@ -429,14 +475,20 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
             order = placement_order(d.cells, d.centre, state.built)
             done[i] = (order, rnd.index, staffed[i])
             queues[i] = list(reversed(order))
+        feeders = _feeders(rnd.idle, {by_id[i].feed for i in rnd.divisions}, state, site) if builder.lean else {}
         for r in rnd.idle:
-            builder.park(r)
+            if r not in feeders.values():
+                builder.park(r)
         for i in rnd.divisions:
             builder.move_toward(staffed[i], done[i][0][0], "disperse")
-        while any(queues.values()):                   # round-robin, one block per division, queue order
-            for i in rnd.divisions:
-                if queues[i]:
-                    builder.deliver(queues[i].pop(), i, ferry.routes[i], staffed, site.feeds[by_id[i].feed], ferry)
+        while any(queues.values()):
+            if builder.lean:   # the next block to the division whose robot is done first (estimate)
+                turn = [min((i for i in rnd.divisions if queues[i]), key=lambda i: builder.clock[staffed[i]])]
+            else:              # round-robin, one block per division, queue order
+                turn = [i for i in rnd.divisions if queues[i]]
+            for i in turn:
+                builder.deliver(queues[i].pop(), i, ferry.routes[i], staffed, site.feeds[by_id[i].feed], ferry,
+                                feeders.get(by_id[i].feed))
         waiting = [q for q in waiting if q.id not in staffed]
     by_div: dict[int, list[Task]] = {q.id: [] for q in queue}
     idle_tasks = []
@@ -446,3 +498,18 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
                                     q.feed, ferry.routes[q.id], done[q.id][1], done[q.id][2], tuple(by_div[q.id]))
                     for q in queue)
     return LayerPlan(z, planned, ld.solve, ld.compared, ferry.edges, tuple(rounds), tuple(idle_tasks))
+
+
+def _feeders(idle: Sequence[int], feeds: set[int], state, site: Site) -> dict[int, int]:
+    """Feed index -> a robot left without a division this round that stays there and feeds (the
+    idle robot nearest each feed in use, nearest feeds first); feeds without one are fed by the
+    robot of the division they feed first."""
+    free, out = set(idle), {}
+    for f in sorted(feeds):
+        if not free:
+            break
+        fx, fy = site.feeds[f]
+        r = min(free, key=lambda r: (abs(state.stance[r].cell[0] - fx) + abs(state.stance[r].cell[1] - fy), r))
+        out[f] = r
+        free.discard(r)
+    return out

@@ -4,7 +4,7 @@ SimPy drives one process per robot and one per feed for the operator. A
 robot runs its tasks in plan order; each task is a behaviour-tree pass
 (`behaviour`):
 
-* **Update**: ask the home block for the structure's state: a query and its
+* **Update**: ask the nearest home block for the structure's state: a query and its
   reply over the block network (hop latency, lost messages resent);
 * **Wait**: until the task can start: its block lying where the task picks
   it, the cells it attaches to and stands on built, the cell it fills empty
@@ -375,11 +375,13 @@ class Simulation:
         return "Ferry" if r.task.purpose == "handoff" else "Build"
 
     def _update(self, ctx):
-        """Query the home block from the block under the robot's anchored foot and wait for the reply.
-        With no route (that block, or every way to the home, offline) the robot goes on with the
-        task it has, without the update."""
+        """Query the nearest home block (fewest hops; with several feeds there is one under each)
+        from the block under the robot's anchored foot and wait for the reply. With no route (that
+        block, or every way to a home, offline) the robot goes on with the task it has, without the
+        update."""
         r = ctx.robot
-        hops = self.network.hops_from(self.home, r.face.cell)
+        hops, home = min(((h, home) for home in self.plan.site.homes
+                          if (h := self.network.hops_from(home, r.face.cell)) is not None), default=(None, None))
         if hops is None:
             self.log(r.id, "no-update", block=list(r.face.cell), why="no network route to the home block")
             return True
@@ -388,7 +390,7 @@ class Simulation:
             tries = 1 if self.faults.message_loss == 0 else int(self.rng.geometric(1 - self.faults.message_loss))
             latency += tries * self.config.network.hop_latency_s
             sends.append(tries)
-        self.network.route(r.face.cell, self.home, sends)
+        self.network.route(r.face.cell, home, sends)
         yield self.env.timeout(latency)
         return True
 

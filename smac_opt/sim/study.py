@@ -287,6 +287,7 @@ class RunSpec:
     claim: str = "auction"
     config: SimConfig = SimConfig()
     margin: int = 1
+    feeding: str = "brigade"
 
     def params(self) -> dict:
         """Everything the run's outcome depends on, as JSON: the structure by its cells' SHA-256."""
@@ -297,7 +298,8 @@ class RunSpec:
                 "structure_sha256": hashlib.sha256(cells.encode()).hexdigest(), "blocks": len(self.structure),
                 "robots": int(self.robots), "feeds": self.feeds,
                 "feed_columns": None if self.feed_columns is None else [list(c) for c in self.feed_columns],
-                "seed": int(self.seed), "claim": self.claim, "margin": int(self.margin), "config": config}
+                "seed": int(self.seed), "claim": self.claim, "margin": int(self.margin), "config": config,
+                **({} if self.feeding == "brigade" else {"feeding": self.feeding})}
 
     @property
     def key(self) -> str:
@@ -331,7 +333,8 @@ def execute(spec: RunSpec) -> dict:
     try:
         site = Site.default(spec.structure, spec.robots, feeds=spec.feed_columns, margin=spec.margin,
                             seed=spec.seed)
-        plan = plan_construction(spec.structure, site=site, claim=spec.claim, name=spec.name)
+        plan = plan_construction(spec.structure, site=site, claim=spec.claim, name=spec.name,
+                                 feeding=spec.feeding)
         stage = "simulate"
         res = simulate(plan, config=replace(spec.config, seed=spec.seed))
         audit = replay(res.events)  # a run counts as a success only if its log replays clean
@@ -342,7 +345,7 @@ def execute(spec: RunSpec) -> dict:
         doing = "planning" if stage == "plan" else "simulating"
         record.update(failure=f"internal error while {doing}: {type(exc).__name__}: {exc}", stage="error")
     else:
-        summary = res.to_dict()
+        summary = {**res.to_dict(), "feeding": plan.feeding}   # lean may have been planned as a brigade
         record["robots"] = summary.pop("robots", [])
         summary.pop("violations", None)  # the failure names the first; the replay verdict is its own field
         ok = res.success and audit.ok

@@ -155,9 +155,10 @@ def test_pyramid_plan_with_the_paper_numbers():
 
 
 @pytest.mark.parametrize("name", ["plane", "castle", "stairs", "cube"])
-def test_builtin_plans_replay(name):
+@pytest.mark.parametrize("feeding", ["brigade", "lean"])
+def test_builtin_plans_replay(name, feeding):
     s = structures.get(name)
-    plan = plan_construction(s, 3, claim="optimal", divisions="graph", name=name)
+    plan = plan_construction(s, 3, claim="optimal", divisions="graph", name=name, feeding=feeding)
     replay(plan, s)
     check_structure_of_plan(plan)
 

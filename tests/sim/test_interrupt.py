@@ -95,8 +95,8 @@ def test_ctrl_c_during_the_final_renames_is_held_until_all_three_are_in(monkeypa
     r = simulate(tiny, out)
     assert r.exit_code == 130, r.output
     assert r.stderr.strip().splitlines() == [
-        f"smac: error: interrupted after summary.json, events.jsonl, run.png were written to {out}"]
-    assert sorted(p.name for p in out.iterdir()) == ["events.jsonl", "run.png", "summary.json"]
+        f"smac: error: interrupted after summary.json, events.jsonl, run.png, run.html were written to {out}"]
+    assert sorted(p.name for p in out.iterdir()) == ["events.jsonl", "run.html", "run.png", "summary.json"]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler     # restored after the renames
 
 

@@ -85,3 +85,21 @@ def test_a_build_reports_its_messages_by_kind():
     assert sum(r.messages_by_kind.values()) == r.messages and r.bytes == 62 * r.messages
     assert r.messages_by_kind["query"] % 2 == 0  # no loss: one message per hop there and one back
     assert r.to_dict()["messages_by_kind"] == r.messages_by_kind
+
+
+def test_a_robot_queries_the_nearest_of_several_home_blocks():
+    import dataclasses
+
+    from smac_opt import plan_construction, replay, simulate
+    from smac_opt.site import Site, feed_layout
+
+    s = structures.plane(8, 8)
+    site = Site.default(s, 2, feeds=feed_layout("sides", s))          # a home block under each feed
+    assert len(site.homes) == 4
+    plan = plan_construction(s, site=site)
+    many = simulate(plan)
+    one = simulate(dataclasses.replace(plan, site=dataclasses.replace(site, homes=site.homes[:1])))
+    for r in (many, one):
+        assert r.success and replay(r.events).ok
+    # the same plan, so the same Updates; each asks no further than the one home, and some ask less
+    assert many.messages_by_kind["query"] < one.messages_by_kind["query"]

@@ -251,6 +251,15 @@ def test_studies_and_speedups_come_from_the_completed_runs(tiny):
     assert (refused["completed"] == 0).all() and refused["speedup"].isna().all()
 
 
+def test_lean_feeding_is_its_own_run_and_its_own_column():
+    lean = sweep({"stairs": structures.stairs()}, robots=(2,), feeds=("sides",), feeding="lean", workers=0).table()
+    brigade = sweep({"stairs": structures.stairs()}, robots=(2,), feeds=("sides",), workers=0).table()
+    assert list(lean["feeding"]) == ["lean"] and list(brigade["feeding"]) == ["brigade"]
+    assert lean["key"][0] != brigade["key"][0] and bool(lean["success"][0]) and lean["replay"][0] == "clean"
+    with pytest.raises(InvalidInputError, match="feeding"):
+        grid({"stairs": structures.stairs()}, feeding="fast")
+
+
 def test_a_feed_off_the_floor_fails_that_run_only():
     result = sweep({"stairs": structures.stairs()}, robots=(1,), feeds=("corner", "30,30"), workers=0)
     ok, off = result.rows()

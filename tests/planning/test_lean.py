@@ -1,0 +1,110 @@
+"""Lean feeding (`plan_construction(feeding="lean")`): the robot at the feed hands blocks out in
+place and builders fetch them; a robot left without a division feeds. Checked by the simulator's
+event log replayed on its own (`replay`), the feed-aware lower bound, and against the brigade.
+"""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from lattice_strategies import structures as random_structures
+
+import smac_opt.planning.builder as builder_module
+from smac_opt import structures
+from smac_opt.errors import InfeasiblePlanError, InvalidInputError
+from smac_opt.planning import ConstructionPlan, Site, is_achievable, plan_construction
+from smac_opt.sim import replay, simulate
+from smac_opt.site import feed_layout
+
+PYRAMID = structures.pyramid()          # the paper's 316 blocks (§V)
+
+
+@pytest.fixture(scope="module")
+def corner4():
+    site = Site.default(PYRAMID, 4)
+    return {f: plan_construction(PYRAMID, site=site, feeding=f) for f in ("brigade", "lean")}
+
+
+def in_place_handoffs(plan: ConstructionPlan) -> int:
+    """Hand-offs set down from the stance the same robot picked the block at, without a step."""
+    tasks = plan.tasks()
+    return sum(1 for a, b in zip(tasks, tasks[1:])
+               if a.purpose == "feed" and b.purpose == "handoff" and b.kind == "place" and b.robot == a.robot
+               and b.block == a.block and b.stance == a.stance and b.travel == 0)
+
+
+def test_the_feeder_hands_blocks_out_in_place_and_the_run_is_faster(corner4):
+    brigade, lean = corner4["brigade"], corner4["lean"]
+    assert brigade.feeding == "brigade" and lean.feeding == "lean"
+    assert in_place_handoffs(lean) > 100 > in_place_handoffs(brigade)
+    slow, fast = simulate(brigade), simulate(lean)
+    for r in (slow, fast):
+        report = replay(r.events)
+        assert r.success and report.ok, report.first()
+        assert report.placed == 316 and r.lower_bound_s <= r.makespan_s
+    # measured 24.98 h (brigade) and 22.39 h (lean), paper timing; the margin keeps the claim, not the digits
+    assert fast.makespan_s < 0.95 * slow.makespan_s
+
+
+def test_a_robot_without_a_division_stays_at_the_feed_and_feeds():
+    s = PYRAMID
+    site = Site.default(s, 8, feeds=feed_layout("sides", s))
+    plan = plan_construction(s, site=site, feeding="lean")
+    assert plan.feeding == "lean"
+    feeders = {t.robot for t in plan.tasks() if t.purpose == "feed" and t.division is None}
+    assert feeders                                           # 4 divisions a layer, 8 robots, 4 feeds
+    for r in feeders:                                        # a feeder never builds in a round it feeds
+        mine = [t for t in plan.tasks() if t.robot == r and t.division is None and t.kind == "place"]
+        assert mine and all(t.purpose == "handoff" for t in mine)
+    result = simulate(plan)
+    report = replay(result.events)
+    assert result.success and report.ok, report.first()
+    brigade = simulate(plan_construction(s, site=site))
+    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.92 h against 8.70 h
+
+
+def test_a_lean_plan_that_walls_a_robot_in_is_made_again_as_a_brigade(corner4, monkeypatch):
+    # two kept hand-off cells per builder wall in the corner feed of the pyramid with 4 robots
+    monkeypatch.setattr(builder_module, "LEAN_CELLS", 2)
+    plan = plan_construction(PYRAMID, site=corner4["brigade"].site, feeding="lean")
+    assert plan.feeding == "brigade"
+    assert plan.tasks() == corner4["brigade"].tasks()
+
+
+def test_feeding_is_kept_by_the_json_round_trip_and_checked(corner4):
+    lean = corner4["lean"]
+    again = ConstructionPlan.from_json(lean.to_json())
+    assert again.feeding == "lean" and again.tasks() == lean.tasks() and lean.summary()["feeding"] == "lean"
+    old = lean.to_dict()
+    del old["feeding"]                                       # a plan written before lean feeding existed
+    assert ConstructionPlan.from_dict(old).feeding == "brigade"
+    with pytest.raises(InvalidInputError, match="feeding"):
+        plan_construction(structures.plane(2, 2), 1, feeding="fast")
+
+
+def built_clean(plan: ConstructionPlan) -> None:
+    result = simulate(plan)
+    report = replay(result.events)
+    assert result.success and report.ok, result.failure or report.first()
+    assert report.placed == plan.blocks
+
+
+@pytest.mark.parametrize("robots", [2, 4])
+@pytest.mark.parametrize("layout", ["corner", "sides"])
+@pytest.mark.parametrize("name", ["plane", "stairs", "cube"])
+def test_lean_builds_replay_clean(name, layout, robots):
+    # stairs, 2 robots, a feed per side: a kept hand-off cell once fell on a feed (the operator's
+    # next block lay there: deadlock at 0/20)
+    s = structures.get(name)
+    built_clean(plan_construction(s, site=Site.default(s, robots, feeds=feed_layout(layout, s)), feeding="lean"))
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(random_structures(max_side=4).filter(is_achievable))
+def test_random_structures_built_lean_replay_clean_or_are_refused_naming_a_cell(s):
+    try:
+        plan = plan_construction(s, site=Site.default(s, 3, feeds=feed_layout("sides", s)), feeding="lean")
+    except InfeasiblePlanError as exc:
+        assert len(exc.cells) == 1 and exc.cells[0] in s
+        return
+    built_clean(plan)
