@@ -99,15 +99,16 @@ def scalability_cmd(
     json_out: Annotated[bool, typer.Option("--json", help="Print the sweep as JSON.")] = False,
 ) -> None:
     """Build each STRUCTURE with each robot count and feed configuration: one row per run (CSV and
-    Parquet), makespan with the paper's quadratic fit, time per behaviour, speed-up against ideal.
+    Parquet), makespan with its least-squares fit (the paper's quadratic from 3 robot counts on),
+    time per behaviour, speed-up against ideal.
 
-    Runs go to a dask cluster; each finished run is stored in OUT/runs, and a rerun with the same
-    parameters reuses it. Exit 0 every run completed, 1 some run did not (its row says why; the
-    outputs are still written), 2 bad input.
+    Runs go to a dask cluster; each finished run is stored in OUT/runs, and a rerun with the same parameters reuses it.
+
+    Exit 0 every run completed, 1 some run did not (its row says why; the outputs are still written), 2 bad input (also when every run's site is: a feed under the structure, say; then nothing is run or written).
     """
     from ..planning.claims import CLAIM_RULES
     from ..sim import SimConfig
-    from ..sim.sweep import MAX_WORKERS, feed_config, sweep
+    from ..sim.sweep import MAX_WORKERS, check_sites, feed_config, grid, sweep
 
     counts = parse_robot_counts(robots)
     check_count(seeds, "--seeds", 1, MAX_SEEDS)
@@ -145,9 +146,11 @@ def scalability_cmd(
         named[name] = load_structure(source, up_axis=up_axis, pitch=pitch)
 
     t0 = time.perf_counter()
-    kwargs = {"robots": counts, "feeds": configs or ("corner",), "seeds": seeds, "claim": claim,
-              "feeding": check_feeding(feeding), "config": config, "margin": margin, "out": out,
-              "client": scheduler, "workers": workers, "connect_timeout": connect_timeout, "fresh": fresh}
+    grid_args = {"robots": counts, "feeds": configs or ("corner",), "seeds": seeds, "claim": claim,
+                 "feeding": check_feeding(feeding), "config": config, "margin": margin}
+    check_sites(grid(named, **grid_args))   # every site bad input: exit 2, nothing run or written
+    kwargs = {**grid_args, "out": out, "client": scheduler, "workers": workers,
+              "connect_timeout": connect_timeout, "fresh": fresh}
     if json_out or not console.is_terminal:
         result = sweep(named, **kwargs)
     else:
@@ -181,6 +184,8 @@ def scalability_cmd(
             console.print(f"[red]{escape(line)}[/red]")
         console.print(reuse, markup=False)
         console.print("wrote " + ", ".join(str(p) for p in files.values()), markup=False)
+        if len(files) == 2:
+            console.print("no figure: no run got past planning", markup=False)
     if not result.all_completed:
         raise typer.Exit(1)
 
@@ -202,11 +207,15 @@ def failure_lines(rows: list[dict]) -> list[str]:
 
 
 def write_figures(result, out: Path) -> dict[str, Path]:
-    """scalability.png (every structure and feed configuration, the quadratic fits), behaviours.png
-    (the first seed's runs, one panel per study) and speedup.png (one panel per feed configuration)."""
+    """scalability.png (every structure and feed configuration, their least-squares fits),
+    behaviours.png (the first seed's runs, one panel per study) and speedup.png (one panel per feed
+    configuration). None when no run got past planning: there would be nothing to draw (the table
+    and the failure lines say why)."""
     from ..sim.study import SMAC_PYRAMID_STEPS
     from ..viz import plot_behaviours, plot_scalability, plot_speedup, save_figure
 
+    if not any(r["robots"] for r in result.records):
+        return {}
     studies = list(result.studies())
     pyramid = any(st.blocks == 316 and st.structure.startswith("pyramid") for st in studies)
     first_seed = min(r["params"]["seed"] for r in result.records)
@@ -237,17 +246,24 @@ def _finite(value):
 
 def summary_table(result) -> Table:
     """One row per structure, feed configuration and robot count: completed runs, makespan (h), the
-    quadratic there, speed-up over the fewest robots, the lower bound and the ratio to it, busy
-    fractions, and the SMAC authors' ticks for their pyramid."""
-    from ..sim.study import SMAC_PYRAMID_STEPS
+    fit there, speed-up over the fewest robots, the lower bound and the ratio to it, busy
+    fractions, and the SMAC authors' ticks for their pyramid. The title names the structures, feed
+    configurations, claim rule, feeding and timing, and what was fitted (`fit_description`)."""
+    from ..sim.study import SMAC_PYRAMID_STEPS, fit_description
     from ..sim.sweep import speedups
 
     studies = {(st.structure, st.feeds): st for st in result.studies()}
-    rows = speedups(result.table()).to_dict("records")
+    table_rows = result.table()
+    rows = speedups(table_rows).to_dict("records")
     fits = [f"{name} {feeds}: {st.fit.formula(3600)} h" for (name, feeds), st in studies.items() if st.fit]
     first = next(iter(studies.values()))
-    table = Table(title=f"claims by {first.claim}, {first.timing} timing; makespan fit "
-                        + ("; ".join(fits) if fits else "- (no run completed)"), box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0),
+    names = ", ".join(dict.fromkeys(f"{st.structure} ({st.blocks} blocks)" for st in studies.values()))
+    feed_labels = ", ".join(dict.fromkeys(st.feeds for st in studies.values()))
+    feedings = ", ".join(dict.fromkeys(table_rows["feeding"]))
+    title = (f"Scalability of {names}; feeds {feed_labels}; claims by {first.claim}, {feedings} feeding, "
+             f"{first.timing} timing. Makespan: {fit_description(st.fit for st in studies.values())}"
+             + (": " + "; ".join(fits) if fits else ""))
+    table = Table(title=title, title_justify="left", caption_justify="left", box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0),
                   show_edge=False,
                   caption="hours: mean makespan of the completed runs; speed-up over the fewest robots (ideal in brackets); LB: the summary's lower bound, "
                           "ratio: makespan / LB; busy: Move + Build + Ferry over the makespan, mean / max robot")

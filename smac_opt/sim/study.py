@@ -119,6 +119,10 @@ class StudyRun:
                                "ferried": r.ferried} for r in self.per_robot]}
 
 
+FIT_KINDS = {0: "constant", 1: "linear", 2: "quadratic"}
+"""A fit's degree in words: `fit_makespan` drops to linear with two robot counts, constant with one."""
+
+
 @dataclass(frozen=True)
 class MakespanFit:
     """Least-squares polynomial of makespan (s) against robot count; ``coefficients`` highest power
@@ -131,6 +135,12 @@ class MakespanFit:
     @property
     def degree(self) -> int:
         return len(self.coefficients) - 1
+
+    @property
+    def kind(self) -> str:
+        """What was fitted, in words: ``quadratic`` (the paper's), ``linear`` (two robot counts),
+        ``constant`` (one), or ``degree k``."""
+        return FIT_KINDS.get(self.degree, f"degree {self.degree}")
 
     def __call__(self, robots) -> np.ndarray:
         return np.polyval(self.coefficients, np.asarray(robots, dtype=float))
@@ -157,6 +167,22 @@ def fit_makespan(robots: Sequence[float], makespan_s: Sequence[float], degree: i
     return MakespanFit(tuple(float(c) for c in coeffs), r2, int(x.size))
 
 
+def fit_description(fits: Iterable[MakespanFit | None]) -> str:
+    """What was fitted, for a title: "quadratic least-squares fit (paper §V)" when every fit is the
+    paper's quadratic; otherwise the kinds fitted and why, e.g. "linear least-squares fit (2 robot
+    counts; the paper's quadratic needs 3)"."""
+    fits = [f for f in fits if f is not None]
+    kinds = list(dict.fromkeys(f.kind for f in sorted(fits, key=lambda f: -f.degree)))
+    if not kinds:
+        return "no fit (no run completed)"
+    if kinds == ["quadratic"]:
+        return "quadratic least-squares fit (paper §V)"
+    fewer = sorted({f.degree for f in fits if f.degree < 2}, reverse=True)
+    why = ", ".join(("" if kinds == [FIT_KINDS[d]] else f"{FIT_KINDS[d]}: ")
+                    + f"{d + 1} robot count{'s' * (d > 0)}" for d in fewer)
+    return " / ".join(kinds) + f" least-squares fit ({why}; the paper's quadratic needs 3)"
+
+
 @dataclass(frozen=True)
 class StudyResult:
     """Every run of a study of one structure with one feed configuration (``feeds``, a label such as
@@ -180,8 +206,9 @@ class StudyResult:
 
     @property
     def fit(self) -> MakespanFit | None:
-        """The quadratic fit over the completed runs (a run that did not finish has no makespan to
-        speak of); None when no run completed."""
+        """The least-squares fit over the completed runs (a run that did not finish has no makespan
+        to speak of): quadratic, or of degree min(2, robot counts completed - 1) (`MakespanFit.kind`);
+        None when no run completed."""
         done = [r for r in self.runs if r.success]
         if not done:
             return None
@@ -216,6 +243,7 @@ class StudyResult:
         return {"structure": self.structure, "blocks": self.blocks, "feeds": self.feeds, "claim": self.claim,
                 "timing": self.timing, "all_completed": self.all_completed,
                 "fit": None if fit is None else {"coefficients": list(fit.coefficients), "degree": fit.degree,
+                                                 "kind": fit.kind,
                                                  "r2": fit.r2, "points": fit.points},
                 "summary": self.summary(), "runs": [r.to_dict() for r in self.runs]}
 

@@ -253,6 +253,33 @@ def grid(structures, robots: Iterable[int] = (1, 2, 3, 4), feeds: Iterable = (DE
             for name, s in named for fc in configs for n in counts for seed in seed_values]
 
 
+def check_sites(specs: Sequence[RunSpec]) -> None:
+    """Raise `InvalidInputError` when the site of every run in ``specs`` is bad input (a feed under
+    the structure or off the floor, more robots than free floor): every run would then fail at plan
+    time for one reason, and a sweep of them would store only failures. The message names the first
+    such run and its reason. A sweep with some good sites passes: its bad ones are failed rows
+    (`sweep` itself never calls this; `smac study scalability` does, before any run). Sites do not
+    depend on the seed's draws for their validity, so one check per structure, feed configuration
+    and robot count covers every seed."""
+    from ..site import Site
+
+    one: dict[tuple[str, str, int], RunSpec] = {}
+    for spec in specs:
+        one.setdefault((spec.name, spec.feeds, spec.robots), spec)
+    first = None
+    for spec in one.values():
+        try:
+            Site.default(spec.structure, spec.robots, feeds=spec.feed_columns, margin=spec.margin, seed=spec.seed)
+        except InvalidInputError as exc:
+            first = first or (spec, exc)
+        else:
+            return
+    if first is not None:
+        spec, exc = first
+        raise InvalidInputError(f"{spec.name}, feeds {spec.feeds}, {spec.robots} robot{'s' * (spec.robots > 1)}: "
+                                f"{exc}; every run of the sweep would fail at plan time, so none was run")
+
+
 def record_path(folder: str | os.PathLike, spec: RunSpec) -> Path:
     """Where a sweep with ``out=folder`` keeps ``spec``'s record."""
     def slug(text: str) -> str:

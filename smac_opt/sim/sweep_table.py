@@ -4,7 +4,8 @@ A row is made from a run's record (`study.execute`) alone, so a run reused from 
 run done now give the same row. Busy fraction: a robot's Move + Build + Ferry seconds over the
 run's makespan (Update, waiting for the home block's answer, and Wait are idle), unless the
 summary reports its own ``busy_fraction``. The lower bound is the run summary's ``lower_bound_s``
-and ``ratio_to_lower_bound``, plus any further numeric ``lower_bound*`` fields it carries.
+and ``ratio_to_lower_bound`` (NaN unless the run succeeded), plus any further ``lower_bound*``
+fields it carries (integers stay integers).
 Floats are written to CSV in full (shortest round-trip) precision, NaN as ``nan``;
 `read_table` gives back the same frame from either file.
 """
@@ -43,7 +44,9 @@ refused at plan time); ``wall_s`` real seconds of plan + simulation + replay; ``
 run's record in ``out/runs``. Further lower-bound fields a run's summary carries (any number or
 text under a ``lower_bound*`` key; a dict is flattened to ``lower_bound_<name>``, e.g.
 ``lower_bound_feed_s``, ``lower_bound_binding``) come as extra columns after
-``ratio_to_lower_bound``, in name order: float64 for numbers, str for texts."""
+``ratio_to_lower_bound``, in name order: int64 for integers (``lower_bound_blocks``; nullable Int64
+when a run has none), float64 for other numbers, str for texts. ``ratio_to_lower_bound`` is NaN
+for a run that did not succeed (it stopped short: the ratio would measure nothing)."""
 
 
 def run_row(record: dict) -> dict:
@@ -61,7 +64,8 @@ def run_row(record: dict) -> dict:
         "blocks_placed": s.get("blocks_placed", 0), "blocks_required": s.get("blocks_required", p["blocks"]),
         "makespan_s": makespan,
         "lower_bound_s": float(s.get("lower_bound_s", math.nan)),
-        "ratio_to_lower_bound": float(s.get("ratio_to_lower_bound", math.nan)),
+        # a run that did not succeed stopped short: its makespan over the bound says nothing
+        "ratio_to_lower_bound": float(s.get("ratio_to_lower_bound", math.nan)) if record["success"] else math.nan,
         "busy_min": min(busy) if busy else math.nan,
         "busy_mean": float(np.mean(busy)) if busy else math.nan,
         "busy_max": max(busy) if busy else math.nan,
@@ -90,7 +94,7 @@ def _bound_fields(summary: dict) -> dict:
             continue
         for name, x in ({f"{k}_{sub}": x for sub, x in v.items()} if isinstance(v, dict) else {k: v}).items():
             if _is_number(x):
-                fields[name] = float(x)
+                fields[name] = int(x) if _is_integer(x) else float(x)
             elif isinstance(x, str):
                 fields[name] = x
     return fields
@@ -100,13 +104,28 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
 
 
+def _is_integer(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
 def extra_dtypes(rows: Iterable[dict]) -> dict[str, str]:
-    """The extra (lower-bound) columns of ``rows`` and their dtypes: str if any value is a text."""
-    kinds: dict[str, str] = {}
+    """The extra (lower-bound) columns of ``rows`` and their dtypes: str if any value is a text,
+    else float64 if any is a float; integers stay integers: int64 when every row has one, pandas'
+    nullable Int64 (<NA> where a run has none, e.g. refused at plan time) otherwise."""
+    rows = list(rows)
+    seen: dict[str, set[str]] = {}
     for row in rows:
         for k, v in row.items():
             if k not in TABLE_COLUMNS:
-                kinds[k] = "str" if isinstance(v, str) or kinds.get(k) == "str" else "float64"
+                seen.setdefault(k, set()).add("str" if isinstance(v, str) else "int" if _is_integer(v) else "float")
+    kinds = {}
+    for k, found in seen.items():
+        if "str" in found:
+            kinds[k] = "str"
+        elif "float" in found:
+            kinds[k] = "float64"
+        else:
+            kinds[k] = "int64" if all(k in row for row in rows) else "Int64"
     return dict(sorted(kinds.items()))
 
 
@@ -121,8 +140,7 @@ def _typed(df):
     file it came from."""
     import pandas as pd
 
-    extra = {c: "float64" if pd.api.types.is_numeric_dtype(df[c]) else "str"
-             for c in sorted(df.columns) if c not in TABLE_COLUMNS}
+    extra = {c: _extra_dtype(df[c]) for c in sorted(df.columns) if c not in TABLE_COLUMNS}
     dtypes = _with_extra(extra)
     missing = [c for c in TABLE_COLUMNS if c not in df.columns]
     if missing:
@@ -131,6 +149,33 @@ def _typed(df):
     for c, t in dtypes.items():
         df[c] = df[c].fillna("").astype(t) if t == "str" else df[c].astype(t)
     return df.reset_index(drop=True)
+
+
+def _extra_dtype(column) -> str:
+    """An extra column's dtype from its values: an integer column stays one (Int64 when it has
+    gaps), other numbers float64, the rest str."""
+    import pandas as pd
+
+    if pd.api.types.is_integer_dtype(column):
+        return "Int64" if isinstance(column.dtype, pd.Int64Dtype) else "int64"
+    return "float64" if pd.api.types.is_numeric_dtype(column) else "str"
+
+
+def _extra_from_text(column):
+    """An extra CSV column read as text: integers (``20``; ``nan`` for a gap) as int64 or Int64,
+    other numbers (written with a point or an exponent, ``20.0``) as float64, else the texts."""
+    import pandas as pd
+
+    values = column.fillna("").astype(str)
+    present = values[(values != "") & (values != "nan")]
+    if len(present) and present.str.fullmatch(r"[+-]?\d+").all():
+        ints = pd.Series([pd.NA if v in ("", "nan") else int(v) for v in values], index=values.index,
+                         dtype="Int64")
+        return ints.astype("int64") if len(present) == len(values) else ints
+    try:
+        return values.replace("", "nan").astype("float64")
+    except ValueError:
+        return column.fillna("")
 
 
 def write_csv(table, path: str | os.PathLike) -> Path:
@@ -164,9 +209,11 @@ def read_table(path: str | os.PathLike):
         else:
             floats = [c for c, t in TABLE_COLUMNS.items() if t == "float64"]
             header = pd.read_csv(path, nrows=0).columns
-            floats += [c for c in header if c not in TABLE_COLUMNS]
-            strings = {c: str for c, t in TABLE_COLUMNS.items() if t == "str"}
+            extra = [c for c in header if c not in TABLE_COLUMNS]
+            strings = {c: str for c, t in TABLE_COLUMNS.items() if t == "str"} | {c: str for c in extra}
             df = pd.read_csv(path, dtype=strings, keep_default_na=False, na_values={c: ["nan"] for c in floats})
+            for c in extra:  # as text first: 20 is an integer, 20.0 a float (`write_csv` writes floats so)
+                df[c] = _extra_from_text(df[c])
     except (OSError, ValueError) as exc:
         raise InvalidInputError(f"{path}: not a readable sweep table ({exc})") from None
     return _typed(df)

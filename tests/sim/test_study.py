@@ -17,7 +17,7 @@ from smac_opt.cli.study import parse_robot_counts
 from smac_opt.errors import InvalidInputError
 from smac_opt.sim import BEHAVIOURS, replay
 from smac_opt.sim.study import (SMAC_PYRAMID_PLACED, SMAC_PYRAMID_STEPS, RobotTimes, StudyResult, StudyRun,
-                                fit_makespan, scalability)
+                                fit_description, fit_makespan, scalability)
 
 from sim.eventlog import PAPER_HOP_S, action_seconds, idle_gaps
 
@@ -238,12 +238,12 @@ def test_figures(small, tmp_path):
     ax, twin = fig.axes
     # each legend's fit against numpy.polyfit on that study's completed runs (the synthetic 4-robot run
     # failed and is left out), in hours; the legend prints 3 significant digits: 0.5 % rounding
-    fits = [t.get_text() for t in ax.get_legend().get_texts() if t.get_text().startswith("fit:")]
+    fits = [t.get_text() for t in ax.get_legend().get_texts() if "fit: " in t.get_text()]
     expected = [np.polyfit([1, 1, 2, 2], small.makespan_s(1).tolist() + small.makespan_s(2).tolist(), 1) / 3600,
                 np.polyfit([1, 2, 3], [900.0, 500.0, 400.0], 2) / 3600]
     assert len(fits) == len(expected)
     for text, coefficients in zip(fits, expected):
-        shown = [float(v) for v in re.findall(r"[+-][\d.]+(?:e[+-]?\d+)?", text.removesuffix(" h"))]
+        shown = [float(v) for v in re.findall(r"[+-][\d.]+(?:e[+-]?\d+)?", text.split("fit: ")[1].removesuffix(" h"))]
         assert shown == pytest.approx(coefficients.tolist(), rel=5e-3), (text, coefficients)
     assert twin.get_ylabel().startswith("SMAC authors")
     assert save_figure(fig, tmp_path / "s.png").stat().st_size > 0
@@ -251,6 +251,101 @@ def test_figures(small, tmp_path):
     bars = [p for p in fig.axes[0].patches]
     assert len(bars) == len(BEHAVIOURS) * (1 + 2)  # 3 robots over the seed-0 runs, one segment per behaviour
     save_figure(fig, tmp_path / "b.png")
+
+
+def test_a_fit_says_what_it_is():
+    assert [fit_makespan(range(1, k + 1), [9.0, 5.0, 4.0][:k]).kind for k in (1, 2, 3)] == [
+        "constant", "linear", "quadratic"]
+    quad, line = fit_makespan([1, 2, 3], [9.0, 5.0, 4.0]), fit_makespan([1, 2], [9.0, 5.0])
+    assert fit_description([quad, quad]) == "quadratic least-squares fit (paper §V)"
+    assert fit_description([line, None]) == "linear least-squares fit (2 robot counts; the paper's quadratic needs 3)"
+    assert fit_description([line, quad]).startswith("quadratic / linear least-squares fit (linear: 2 robot counts")
+    assert fit_description([None]) == "no fit (no run completed)"
+
+
+def _two_feeds(small) -> list[StudyResult]:
+    """The 4x4 plane study twice, as if fed two ways with the same makespans: lines on top of each other."""
+    return [small, dataclasses.replace(small, feeds="sides")]
+
+
+def test_scalability_with_two_robot_counts_says_its_fit_is_linear(small):
+    """Before: "quadratic least-squares fit" over a straight line through 2 counts."""
+    from smac_opt.viz import plot_scalability
+
+    fig = plot_scalability(small)
+    title = fig.axes[0].get_title()
+    assert "quadratic least-squares" not in title and title.endswith(
+        "linear least-squares fit (2 robot counts; the paper's quadratic needs 3)")
+    texts = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert texts[0] == "plane4 (16 blocks)" and texts[1].startswith("linear fit: ") and texts[1].endswith(" h")
+    three = plot_scalability(_synthetic())   # 3 completed counts: the paper's quadratic, as the title says
+    assert three.axes[0].get_title() == "makespan against robots, quadratic least-squares fit (paper §V)"
+    assert [t.get_text() for t in three.axes[0].get_legend().get_texts()][1].startswith("fit: +")
+
+
+def test_scalability_tells_feed_configurations_apart_and_its_legend_shows_what_is_drawn(small):
+    """Before: both configurations drawn as the same circles and line, and a legend of circles
+    beside square means."""
+    from smac_opt.viz import plot_scalability
+
+    fig = plot_scalability(_two_feeds(small))
+    ax = fig.axes[0]
+    runs = [line for line in ax.lines if line.get_alpha() == 0.5]
+    means = [line for line in ax.lines if line.get_markerfacecolor() == "none"]
+    fits = [line for line in ax.lines if len(line.get_xdata()) == 200]
+    assert len(runs) == len(means) == len(fits) == 2
+    assert runs[0].get_marker() != runs[1].get_marker()
+    assert [m.get_marker() for m in means] == [r.get_marker() for r in runs]   # a mean rings its runs' marker
+    assert fits[0].get_linestyle() != fits[1].get_linestyle()
+    legend = ax.get_legend()
+    texts, handles = [t.get_text() for t in legend.get_texts()], legend.legend_handles
+    assert texts[0::2] == ["plane4 (16 blocks), feeds corner", "plane4 (16 blocks), feeds sides"]
+    for k, (run, fit) in enumerate(zip(runs, fits)):   # each entry is drawn as what it names
+        assert (handles[2 * k].get_marker(), handles[2 * k].get_color(), handles[2 * k].get_alpha()) == (
+            run.get_marker(), run.get_color(), run.get_alpha())
+        assert texts[2 * k + 1].startswith("linear fit: ")
+        assert (handles[2 * k + 1].get_linestyle(), handles[2 * k + 1].get_color()) == (
+            fit.get_linestyle(), fit.get_color())
+
+
+def test_scalability_legend_covers_no_data_point(small):
+    """Before: the legend box sat on the axes over a mean. Now it is outside, below them."""
+    from smac_opt.viz import plot_scalability
+
+    fig = plot_scalability([*_two_feeds(small), _synthetic()], reference=SMAC_PYRAMID_STEPS)
+    fig.canvas.draw()
+    box = fig.axes[0].get_legend().get_window_extent()
+    assert not box.overlaps(fig.axes[0].xaxis.label.get_window_extent())
+    for axes in fig.axes:
+        assert not box.overlaps(axes.get_window_extent())
+        for line in axes.lines:
+            xy = axes.transData.transform(np.column_stack([line.get_xdata(), line.get_ydata()]).astype(float))
+            assert not any(box.contains(x, y) for x, y in xy), line
+
+
+def test_scalability_axes_span_the_robot_counts_even_with_no_completed_run():
+    """Before: an all-failed study drew an empty axis from -0.045 to 0.045 robots."""
+    from smac_opt.viz import plot_scalability
+
+    study = _synthetic()
+    failed = dataclasses.replace(study, runs=tuple(dataclasses.replace(r, success=False) for r in study.runs))
+    ax = plot_scalability(failed).axes[0]
+    lo, hi = ax.get_xlim()
+    assert lo < 1 and hi > 4 and hi - lo < 5
+    assert sum(line.get_marker() == "x" for line in ax.lines) == 4
+
+
+def test_help_paragraphs_wrap_at_the_terminal_width():
+    """Before: the later paragraphs kept the docstring's own line breaks inside rich's wrapping
+    ("... and a rerun with the same" / "parameters reuses it")."""
+    for width in (60, 80, 140):
+        result = runner.invoke(app, ["study", "scalability", "--help"], env={"COLUMNS": str(width)})
+        assert result.exit_code == 0
+        lines = [line.rstrip() for line in result.output.split("╭")[0].splitlines()]
+        for this, after in zip(lines, lines[1:]):
+            if this.strip() and after.strip():   # inside a paragraph a line ends where the next word would not fit
+                assert len(this) + 1 + len(after.split()[0]) > width - 1, (width, this, after)
+        assert "a rerun with the same parameters reuses it." in " ".join(" ".join(lines).split())
 
 
 @pytest.mark.parametrize("text, counts", [("1-4", (1, 2, 3, 4)), ("1,2,4", (1, 2, 4)), (" 1-3, 8,16", (1, 2, 3, 8, 16)),
@@ -291,6 +386,10 @@ def test_cli_table_and_exit_1_when_a_run_fails(tmp_path):
     assert result.exit_code == 1, result.output
     text = " ".join(result.stdout.split())
     assert "stairs corner 1 1/1" in text and "upside-down-l corner 1 0/1" in text
+    # the title says what was swept and what was fitted (before: "claims by auction, ...; makespan fit ...")
+    assert text.startswith("Scalability of stairs (20 blocks), upside-down-l (9 blocks); feeds corner; claims by "
+                           "auction, brigade feeding, paper timing. Makespan: constant least-squares fit (1 robot "
+                           "count; the paper's quadratic needs 3): stairs corner: +"), text[:300]
     assert "upside-down-l (1 run: 1 robots, feeds corner, seed 0): failed at plan: upside-down-l is not achievable" \
         in text
     assert (tmp_path / "sweep.csv").is_file() and (tmp_path / "behaviours.png").is_file()

@@ -191,8 +191,10 @@ def test_the_table_has_its_columns_and_types(tiny):
     assert fixed == list(TABLE_COLUMNS) and len(table) == 8
     extra = [c for c in table.columns if c not in TABLE_COLUMNS]  # the summary's further lower-bound fields
     assert extra == sorted(extra) and all(c.startswith("lower_bound_") for c in extra), extra
-    for c in extra:  # numbers as floats (NaN where the run was refused), texts as texts ("" there)
-        assert table[c].dtype == np.float64 or all(isinstance(v, str) for v in table[c]), (c, table[c].dtype)
+    for c in extra:  # integers as integers and other numbers as floats (<NA> / NaN where the run was
+        # refused), texts as texts ("" there)
+        assert table[c].dtype in (np.float64, pd.Int64Dtype()) or all(isinstance(v, str) for v in table[c]), \
+            (c, table[c].dtype)
     at = list(table.columns).index("ratio_to_lower_bound")
     assert list(table.columns)[at + 1:at + 1 + len(extra)] == extra
     for column, dtype in TABLE_COLUMNS.items():
@@ -222,6 +224,48 @@ def test_lower_bound_fields_of_the_summary_become_columns(tiny, tmp_path):
     files = SweepResult(tuple(records), 0, 8).write(tmp_path)
     for path in files.values():
         pd.testing.assert_frame_equal(read_table(path), table)
+
+
+INTEGER_BOUNDS = ("lower_bound_blocks", "lower_bound_feeds", "lower_bound_robots")
+"""Counts the summary's lower bound carries: integers, not floats, in the table and both files."""
+
+
+def test_integer_lower_bound_fields_stay_integers_in_the_table_and_both_files(tiny, tmp_path):
+    """Before: 20.0, 1.0, 2.0 in sweep.csv. Every run has them: int64; some run refused at plan time
+    has none: pandas' nullable Int64, <NA> there (not a float NaN)."""
+    result = tiny[0]
+    built = SweepResult(tuple(r for r in result.records if r["success"]), 0, 4)
+    for sweep_result, dtype in ((built, np.dtype("int64")), (result, pd.Int64Dtype())):
+        table = sweep_result.table()
+        for c in INTEGER_BOUNDS:
+            assert table[c].dtype == dtype, (c, table[c].dtype)
+        assert table["lower_bound_blocks"].tolist()[:4] == [20] * 4
+        assert table["lower_bound_robots"].tolist()[:4] == [1, 2, 1, 2]
+        assert table["lower_bound_feeds"].tolist()[:4] == [1, 1, 4, 4]
+        assert table["lower_bound_feed_s"].dtype == np.float64   # seconds stay floats
+        folder = tmp_path / str(dtype)
+        files = sweep_result.write(folder)
+        for path in files.values():
+            pd.testing.assert_frame_equal(read_table(path), table)
+        csv = pd.read_csv(files["csv"], dtype=str, keep_default_na=False)
+        assert csv["lower_bound_blocks"].tolist()[:4] == ["20"] * 4 and csv["lower_bound_robots"][1] == "2"
+        assert "." in csv["lower_bound_feed_s"][0]   # a float is written as one: 1256.0
+    assert read_table(tmp_path / "Int64" / "sweep.csv")["lower_bound_blocks"].isna().tolist() == [False] * 4 + [True] * 4
+
+
+def test_the_ratio_to_the_lower_bound_is_nan_unless_the_run_succeeded(tiny):
+    """A run that stopped short (or whose log did not replay) has a makespan that is only when it
+    stopped: its ratio to the bound would mean nothing. The bound itself is kept."""
+    done = json.loads(json.dumps(tiny[0].records[1]))
+    assert done["success"] and done["summary"]["ratio_to_lower_bound"] >= 1
+    for stage in ("simulate", "replay"):
+        failed = {**done, "success": False, "stage": stage, "failure": "deadlock: robot 1 waits"}
+        row = SweepResult((done, failed), 0, 2).table().iloc[1]
+        assert math.isnan(row["ratio_to_lower_bound"]) and row["lower_bound_s"] == done["summary"]["lower_bound_s"]
+        assert row["makespan_s"] == done["summary"]["makespan_s"]
+    table = tiny[0].table()
+    assert table.loc[table["success"], "ratio_to_lower_bound"].notna().all()
+    assert table.loc[~table["success"], "ratio_to_lower_bound"].isna().all()
 
 
 def test_csv_and_parquet_round_trip(tiny, tmp_path):
@@ -328,6 +372,72 @@ def test_speedup_figure_draws_each_feed_configuration_against_ideal(tiny):
         assert list(ideal.get_ydata()) == [1.0, 2.0] and ideal.get_linestyle() == "--"
 
 
+def _legend_entry(ax, label: str):
+    legend = ax.get_legend()
+    texts = [t.get_text() for t in legend.get_texts()]
+    return legend.legend_handles[texts.index(label)]
+
+
+def test_speedup_ideal_line_is_drawn_as_its_legend_shows_it(tiny):
+    """Before: one ideal line per structure in the structure's colour, a grey legend entry for none of them."""
+    from matplotlib.colors import to_rgba
+
+    from smac_opt.viz import plot_speedup
+
+    fig = plot_speedup([s for s in tiny[0].studies() if s.structure == "stairs"] + [_twin(tiny, "corner")])
+    for ax in fig.axes:
+        ideal = [line for line in ax.lines if line.get_label().startswith("ideal")]
+        dashed = [line for line in ax.lines if line.get_linestyle() == "--"]
+        assert len(ideal) == 1 and dashed == ideal   # one ideal per baseline, and nothing else dashed
+        entry = _legend_entry(ax, "ideal: n / baseline robots")
+        assert to_rgba(entry.get_color()) == to_rgba(ideal[0].get_color()) == to_rgba("0.45")
+        assert entry.get_linestyle() == ideal[0].get_linestyle() == "--"
+
+
+def _twin(tiny, feeds: str) -> StudyResult:
+    """The stairs study with ``feeds`` under another name: a second structure with the same numbers,
+    so its line and its value labels fall exactly on the first's."""
+    import dataclasses
+
+    (st,) = [s for s in tiny[0].studies() if (s.structure, s.feeds) == ("stairs", feeds)]
+    return dataclasses.replace(st, structure="stairs-twin")
+
+
+def test_speedup_value_labels_do_not_hide_each_other(tiny):
+    """Two structures with the same speed-ups: before, their labels were drawn one on the other (and
+    both baselines said 1.00 at the same place)."""
+    from smac_opt.viz import plot_speedup
+
+    fig = plot_speedup([_twin(tiny, "corner"), *[s for s in tiny[0].studies() if s.structure == "stairs"][:1]])
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    boxes = [t.get_window_extent() for t in ax.texts]
+    assert len(boxes) == 2   # one per structure at 2 robots; none at the baseline, 1 by definition
+    assert not boxes[0].overlaps(boxes[1])
+    assert sorted(t.get_text() for t in ax.texts) == [f"{ax.lines[0].get_ydata()[1]:.2f}"] * 2
+
+
+def test_speedup_marks_counts_that_did_not_complete_like_the_scalability_figure(tiny):
+    """Before: a structure with a failed count lost its point (or its whole line) silently."""
+    import dataclasses
+
+    from smac_opt.viz import plot_scalability, plot_speedup
+    from smac_opt.viz.study import FAILED_STYLE
+
+    (st,) = [s for s in tiny[0].studies() if (s.structure, s.feeds) == ("stairs", "corner")]
+    one, two = st.runs
+    broken = dataclasses.replace(st, runs=(one, dataclasses.replace(two, success=False, failure="deadlock")))
+    refused = [s for s in tiny[0].studies() if (s.structure, s.feeds) == ("upside-down-l", "corner")]
+    for fig in (plot_speedup([broken, *refused]), plot_scalability([broken, *refused])):
+        ax = fig.axes[0]
+        crosses = [line for line in ax.lines if line.get_marker() == "x"]
+        assert crosses and all(line.get_color() == FAILED_STYLE["color"] for line in crosses)
+        points = sorted((float(x), float(y)) for line in crosses for x, y in zip(line.get_xdata(), line.get_ydata()))
+        assert [x for x, _ in points] == [1.0, 2.0, 2.0]   # stairs' 2 robots, and both refused counts
+        texts = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "did not complete" in texts and "upside-down-l (9 blocks): no run completed" in texts, texts
+
+
 # ---- the command line -----------------------------------------------------------------------------
 
 
@@ -385,6 +495,38 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, message):
     assert result.exit_code == 2, result.output
     assert message in one_error_line(result)
     assert not (tmp_path / "o").exists()
+
+
+def test_cli_a_feed_inside_the_footprint_of_every_run_is_one_line_exit_2_and_writes_nothing(tmp_path):
+    """Before: every run ran to its failure, was stored, and the figures were drawn empty (robots
+    axis -0.045..0.045), exit 1."""
+    result = runner.invoke(app, ["study", "scalability", "stairs", "--robots", "1,2", "--feeds", "1,1",
+                                 "--out", str(tmp_path / "o"), "--workers", "0"])
+    assert result.exit_code == 2, result.output
+    line = one_error_line(result)
+    assert "stairs, feeds 1,1, 1 robot: feed 1,1 is inside the structure's footprint" in line
+    assert "put it on the floor beside the structure" in line and "none was run" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_a_bad_feed_beside_a_good_one_is_a_failed_row_and_the_sweep_goes_on(tmp_path):
+    result = runner.invoke(app, ["study", "scalability", "stairs", "--robots", "1", "--feeds", "corner",
+                                 "--feeds", "1,1", "--out", str(tmp_path), "--workers", "0", "--json"])
+    assert result.exit_code == 1, result.output
+    ok, bad = json.loads(result.stdout)["runs"]
+    assert ok["success"] and not bad["success"] and bad["stage"] == "plan" and "inside" in bad["failure"]
+    assert len(list((tmp_path / RUNS_FOLDER).iterdir())) == 2
+    assert {"scalability.png", "behaviours.png", "speedup.png"} <= {p.name for p in tmp_path.iterdir()}
+
+
+def test_cli_a_sweep_no_run_of_which_got_past_planning_draws_no_figure(tmp_path):
+    """Refused structures (not bad input: exit 1): the table and the reason, no empty figures."""
+    result = runner.invoke(app, ["study", "scalability", "upside-down-l", "--robots", "1,2", "--out", str(tmp_path),
+                                 "--workers", "0"])
+    assert result.exit_code == 1, result.output
+    assert {p.name for p in tmp_path.iterdir()} == {RUNS_FOLDER, "sweep.csv", "sweep.parquet"}
+    text = " ".join(result.stdout.split())
+    assert "no figure: no run got past planning" in text and "failed at plan" in text
 
 
 def test_cli_unreachable_scheduler_is_one_line_exit_2_and_does_not_hang(tmp_path):
