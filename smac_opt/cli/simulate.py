@@ -189,7 +189,7 @@ def write_run(out: Path, summary: dict, result, *, title: str) -> None:
             json.dump(summary, fh, indent=2)
         result.write_events(stage / "events.jsonl")
         save_figure(plot_run(result, title=title), stage / "run.png")
-        write_html(run_scene(result.events, title=title), stage / "run.html")
+        write_html(run_scene(result.events, title=title, summary=summary), stage / "run.html")
     except BaseException:
         _remove_written(stage, missing)
         raise

@@ -11,6 +11,12 @@ spans ``[x, x+1] x [y, y+1] x [z, z+1]``, z up) and simulated seconds:
   (s), the seven chain points and both soles' axes, interpolated linearly.
 * **events**: per robot, its block events (pick, place, hand-off, removal,
   return, stop), for "jump to the next event".
+* **verdict** (runs): success, or the failure, from the run's summary.json
+  (`verdict_of`); without one, what the log alone shows.
+
+Both renderers list the same legend (`legend`), frame the same box (floor,
+feeds, structure: `Scene.structure_bounds`) and draw the same blocks
+(`Scene.drawn_at`: never two boxes in one cell).
 
 From a run log (`run_scene`), block states are: *placed* (LED green,
 "incorporated", paper §III-C), *loose* at a feed or a hand-off cell (LED
@@ -38,7 +44,8 @@ from ..errors import InvalidInputError
 from ..lattice import Cell, Direction, Face
 from .poses import DEFAULT_STANDOFF, POINTS, RobotPoser, RobotTrack, face_of
 
-__all__ = ["Scene", "RobotTrack", "run_scene", "load_run", "read_events", "blocks_scene", "POINTS", "RUN_PALETTE"]
+__all__ = ["Scene", "RobotTrack", "run_scene", "load_run", "read_events", "blocks_scene", "verdict_of", "legend",
+           "POINTS", "RUN_PALETTE"]
 
 
 GONE = 0
@@ -56,6 +63,9 @@ PLACED, LOOSE, CARRIED, OFFLINE, SCAFFOLD = 1, 2, 3, 4, 5
 LED_STATES = {"green": PLACED, "flashing yellow": LOOSE, "flashing red": OFFLINE}
 EVENT_KINDS = ("picked", "placed", "handed-off", "removed", "returned", "robot-stopped", "step-failed")
 """Robot events listed for "jump to the next event", by kind code."""
+OVERLAP = 0.94
+"""Two blocks whose centres are nearer than this (L, on every axis) would be drawn in one another
+(the viewer's boxes are 0.94 L): `Scene.drawn_at` hides the resting one under a carried one."""
 ROBOT_COLOURS = ("#1f77b4", "#9467bd", "#e377c2", "#17becf", "#8c564b", "#bcbd22", "#7f7f7f", "#ff9896")
 
 
@@ -85,6 +95,8 @@ class Scene:
     labels: tuple[str, ...] | None = None
     time_label: str = "time"
     kind: str = "run"
+    verdict: tuple[str, str] | None = None
+    """A run's outcome: (``"success"`` | ``"failed"`` | ``"unknown"``, one line of text); `verdict_of`."""
 
     def states_at(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every block's (state (B,), cell (B, 3), carrier (B,)) after all changes with t <= ``time``."""
@@ -115,6 +127,38 @@ class Scene:
             sole = pts[0] if foot == 0 else pts[POINTS - 1]
             centre[i] = sole - 0.5 * axes[foot, 1]
         return centre, state
+
+    def drawn_at(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(centres (B, 3) in L, state (B,), drawn (B,) bool) at ``time``: `block_positions_at`, with a
+        block lying in a cell that a carried block still overlaps (the next block fed into a feed cell
+        the carrier has not yet lifted out of, a block lying where a deadlocked carrier holds one)
+        not drawn, so that no two boxes share a cell. The viewer applies the same rule."""
+        centre, state = self.block_positions_at(time)
+        drawn = state != GONE
+        carried = np.flatnonzero(drawn & (self.states_at(time)[2] >= 0))
+        if len(carried):
+            resting = np.flatnonzero(drawn & (self.states_at(time)[2] < 0))
+            for i in carried:
+                near = np.abs(centre[resting] - centre[i]).max(axis=1) < OVERLAP
+                drawn[resting[near]] = False
+        return centre, state, drawn
+
+    def structure_bounds(self, headroom: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) corners (L) of the floor, the feeds and every cell a block rests in, ``headroom``
+        (L) above the top for the robots standing there: what a renderer's first view frames."""
+        cells = self.changes["cell"][self.changes["carrier"] < 0].astype(float)
+        pts = [cells, cells + 1]
+        if self.floor is not None:
+            x0, y0, x1, y1 = self.floor
+            pts.append(np.array([[x0, y0, 0.0], [x1 + 1, y1 + 1, 0.0]]))
+        if self.feeds:
+            f = np.array([[x, y, 0.0] for x, y in self.feeds])
+            pts += [f, f + [1.0, 1.0, 0.0]]
+        pts = [p for p in pts if len(p)]
+        if not pts:
+            return self.bounds()
+        allp = np.vstack(pts)
+        return allp.min(axis=0), allp.max(axis=0) + [0.0, 0.0, headroom]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) corners (L) of everything drawn: floor, every cell any block visits, robot samples."""
@@ -150,10 +194,59 @@ def auto_substeps(steps: int) -> int:
     return 3 if steps <= 200_000 else 1 if steps <= 1_000_000 else 0
 
 
+def verdict_of(summary: dict | None, events: Sequence[dict]) -> tuple[str, str]:
+    """A run's outcome for the viewer and the video: (``"success"`` | ``"failed"`` | ``"unknown"``, text).
+
+    From the run's ``summary`` (summary.json: ``success``, ``failure``, ``blocks_placed``,
+    ``blocks_required``) when there is one; else from the log alone: fewer blueprint cells filled at
+    its end than the site header names is "did not finish: N/M blocks placed", all filled is unknown
+    (only the summary knows whether the run broke a rule)."""
+    header = events[0] if events and isinstance(events[0], dict) else {}
+    blueprint = {_cell(c) for c in header.get("blueprint", ())}
+    filled: set[Cell] = set()
+    for e in events[1:]:
+        if isinstance(e, dict) and e.get("event") in ("placed", "picked", "removed") and "cell" in e:
+            cell = _cell(e["cell"])
+            (filled.add if e["event"] == "placed" else filled.discard)(cell)
+    placed, required = len(filled & blueprint), len(blueprint)
+    if isinstance(summary, dict) and isinstance(summary.get("success"), bool):
+        n, m = summary.get("blocks_placed", placed), summary.get("blocks_required", required)
+        if summary["success"]:
+            return "success", f"success: {n}/{m} blocks placed"
+        return "failed", f"FAILED ({n}/{m} blocks placed): {summary.get('failure') or 'see summary.json'}"
+    if placed < required:
+        return "failed", f"did not finish: {placed}/{required} blocks placed (no summary.json)"
+    return "unknown", f"verdict unknown (no summary.json): {placed}/{required} blocks placed"
+
+
+def legend(scene: Scene) -> tuple[list[tuple[str, str, tuple[int, ...]]], str]:
+    """The legend both renderers show: entries (label, colour, palette states it counts) and a note.
+
+    A run lists placed, loose and carried always (0 included), offline and scaffold when the run has
+    any; other scenes list each palette entry the scene uses, a robot's shades (plan view) as one
+    entry, with the note saying what the shades mean."""
+    used = {int(v) for v in np.unique(scene.changes["state"])}
+    groups: dict[str, list[int]] = {}
+    colour: dict[str, str] = {}
+    for k, (name, col) in enumerate(scene.palette):
+        if k == GONE:
+            continue
+        always = scene.kind == "run" and k in (PLACED, LOOSE, CARRIED)
+        if not (always or k in used):
+            continue
+        base = name.split(" (shade")[0]
+        groups.setdefault(base, []).append(k)
+        colour.setdefault(base, col)
+    shaded = any("(shade" in name for name, _ in scene.palette)
+    note = "shades of a robot's colour tell its neighbouring divisions apart" if shaded else ""
+    return [(name, colour[name], tuple(codes)) for name, codes in groups.items()], note
+
+
 def run_scene(events: Sequence[dict], *, title: str = "run", substeps: int | None = None,
-              standoff: float = DEFAULT_STANDOFF) -> Scene:
+              standoff: float = DEFAULT_STANDOFF, summary: dict | None = None) -> Scene:
     """The `Scene` of a run's event log (schema v1, `sim.replay`): block changes, FK robot tracks,
-    robot events. ``substeps``: joint-space samples inside each swing (None: `auto_substeps`);
+    robot events, and the verdict (`verdict_of` the run's ``summary``, summary.json, or of the log
+    alone without one). ``substeps``: joint-space samples inside each swing (None: `auto_substeps`);
     ``standoff`` in L."""
     if not events or not isinstance(events[0], dict) or events[0].get("event") != "site":
         raise InvalidInputError("the event log must start with a site header (event 'site', "
@@ -279,11 +372,12 @@ def run_scene(events: Sequence[dict], *, title: str = "run", substeps: int | Non
             "placed_by": np.array([placed_by.get(b, -1) for b in ids], dtype=np.int64)}
     return Scene(title=title, t_end=t_end, blocks=np.asarray(ids, dtype=np.int64), changes=changes,
                  palette=RUN_PALETTE, robots=tracks, floor=(x0, y0, x1, y1), feeds=feeds, events=events_out,
-                 info=info)
+                 info=info, verdict=verdict_of(summary, events))
 
 
 def load_run(run_dir: str | Path, **kwargs) -> Scene:
-    """`run_scene` of ``RUN_DIR/events.jsonl`` (or of a log file given directly), titled by the folder."""
+    """`run_scene` of ``RUN_DIR/events.jsonl`` (or of a log file given directly), titled by the folder,
+    its verdict from the summary.json beside the log (if there is one and it reads)."""
     p = Path(run_dir)
     path = p / "events.jsonl" if p.is_dir() else p
     if not p.exists():
@@ -291,7 +385,11 @@ def load_run(run_dir: str | Path, **kwargs) -> Scene:
     if not path.is_file():
         raise InvalidInputError(f"no event log at {path}: run `smac simulate STRUCTURE --robots N --out {p}`")
     title = kwargs.pop("title", None) or (p.name if p.is_dir() else p.parent.name) or "run"
-    return run_scene(read_events(path), title=title, **kwargs)
+    try:
+        summary = json.loads((path.parent / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        summary = None
+    return run_scene(read_events(path), title=title, summary=summary, **kwargs)
 
 
 def _cell(value) -> Cell:

@@ -6,8 +6,12 @@ isometric camera at (-1, -1, +1) (so the visible block faces are -x, -y and
 the view), each as its three visible faces, shaded per face, in one
 ``PolyCollection``. Robots are drawn over the blocks (links, joints, feet),
 as `viz.robot.plot_robot` does in 3-D; a carried block hangs under its foot,
-drawn axis-aligned. A time overlay (h:mm:ss of simulated time) and the count
-of blocks per state sit in the corner.
+drawn axis-aligned, and a block lying in a cell it still overlaps is not drawn
+(`Scene.drawn_at`). A time overlay (h:mm:ss of simulated time) and the count
+of blocks per legend entry (`scene.legend`, as the page lists them) sit in
+the corner; over the last ``VERDICT_SHARE`` of the run the run's verdict
+(success, or the failure) is written along the bottom. The view is fitted to the floor,
+feeds and structure (`Scene.structure_bounds`), not to every robot sample.
 
 Frames are spaced evenly in simulated time from 0 to the end of the scene;
 the video has exactly ``frames`` frames at ``fps`` frames per second, so it
@@ -18,6 +22,7 @@ everywhere); the ffmpeg binary is the one the imageio-ffmpeg wheel ships.
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
@@ -25,7 +30,7 @@ import numpy as np
 
 from ..errors import InvalidInputError, SmacError
 from ..formats import check_output_file
-from .scene import GONE, POINTS, ROBOT_COLOURS, Scene
+from .scene import POINTS, ROBOT_COLOURS, Scene, legend
 
 MAX_FRAMES = 100_000
 MAX_SIDE = 3840
@@ -33,6 +38,8 @@ _S3, _S6 = math.sqrt(3.0), math.sqrt(6.0)
 _RIGHT = np.array([1.0, -1.0, 0.0]) / math.sqrt(2.0)
 _UP = np.array([1.0, 1.0, 2.0]) / _S6
 _SHADE = np.array([0.78, 0.62, 1.0])  # -x, -y, +z faces
+VERDICT_SHARE = 0.1
+"""The overlay gives the run's verdict over this last share of the run's time (2 s of a 20 s video)."""
 
 
 def frame_times(scene: Scene, frames: int) -> np.ndarray:
@@ -80,11 +87,14 @@ class FrameRenderer:
         ax.set_axis_off()
         ax.set_aspect("equal")
         self.colours = np.array([to_rgb(c) for _, c in scene.palette])
-        lo, hi = scene.bounds()
-        box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2] + 1)])
+        lo, hi = scene.structure_bounds(headroom=1.0 if scene.robots else 0.0)
+        box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
         xy = _project(box)
         (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
-        pad = 0.06 * max(x1 - x0, y1 - y0, 1.0)
+        if scene.verdict is not None:  # room for the verdict along the bottom (13 pt lines of h px)
+            lines = len(textwrap.wrap(scene.verdict[1], max(20, w // 9)))
+            y0 -= (y1 - y0) * min(0.5, (lines * 20 + 16) / h)
+        pad = 0.04 * max(x1 - x0, y1 - y0, 1.0)
         cx, cy, half_w = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2 + pad
         half_h = max((y1 - y0) / 2 + pad, half_w * h / w)
         half_w = half_h * w / h
@@ -108,16 +118,21 @@ class FrameRenderer:
         ax.add_collection(self.links)
         ax.add_collection(self.feet)
         self.joints = ax.scatter([], [], s=14, c="#222222", zorder=12)
+        self.legend = legend(scene)[0]
         self.robot_colours = [to_rgb(ROBOT_COLOURS[k % len(ROBOT_COLOURS)]) for k in range(len(scene.robots))]
         self.clock = ax.text(0.015, 0.975, "", transform=ax.transAxes, va="top", ha="left", fontsize=13,
                              family="monospace", bbox={"fc": "white", "ec": "#cccccc", "alpha": 0.9})
+        status, _ = scene.verdict or ("unknown", "")
+        self.verdict = ax.text(0.5, 0.02, "", transform=ax.transAxes, va="bottom", ha="center", fontsize=13,
+                               color={"success": "#1a7f1a", "failed": "#c62828"}.get(status, "#555555"),
+                               bbox={"fc": "white", "ec": "#cccccc", "alpha": 0.9}, zorder=20)
         self.title = ax.text(0.985, 0.975, scene.title, transform=ax.transAxes, va="top", ha="right", fontsize=11)
 
     def frame(self, t: float) -> np.ndarray:
         """The picture at simulated time ``t`` (s): RGB uint8 (height, width, 3)."""
         scene = self.scene
-        centre, state = scene.block_positions_at(t)
-        shown = np.flatnonzero(state != GONE)
+        centre, state, drawn = scene.drawn_at(t)
+        shown = np.flatnonzero(drawn)
         corner = centre[shown] - 0.5
         order = np.argsort(-(corner[:, 0] + corner[:, 1] - corner[:, 2]), kind="stable")  # far first
         faces = _cube_faces(corner[order])                               # (n, 3, 4, 3)
@@ -147,8 +162,9 @@ class FrameRenderer:
         counts = np.bincount(state, minlength=len(scene.palette))
         text = [f"{scene.time_label if scene.time_label != 'time' else 't'} "
                 f"{_fmt(t) if scene.time_label == 'time' else f'{t:.1f}'}"]
-        text += [f"{name.split(' (')[0]}: {counts[k]}" for k, (name, _) in enumerate(scene.palette)
-                 if k != GONE and counts[k]]
+        text += [f"{name.split(' (')[0]}: {counts[list(codes)].sum()}" for name, _, codes in self.legend]
+        end = scene.verdict is not None and t >= scene.t_end * (1 - VERDICT_SHARE)
+        self.verdict.set_text(textwrap.fill(scene.verdict[1], max(20, self.size[0] // 9)) if end else "")
         self.clock.set_text("\n".join(text))
         self.canvas.draw()
         rgba = np.asarray(self.canvas.buffer_rgba())

@@ -10,7 +10,10 @@ grid of ``pscale`` L, as differences between samples, and int8 sole axes),
 inflated by the browser's own ``DecompressionStream``. The page draws every block with one ``InstancedMesh`` and every
 robot's links, feet and joints with three more, so a frame costs a handful of
 draw calls whatever the block count; it offers a time scrubber, play/pause
-and speed, "next event" per robot and hover info.
+and speed, "next event" per robot and hover info, opens at ``#t=SECONDS`` if
+the address ends so, shows a run's verdict under its title and the legend of
+`scene.legend`, and fits its first view (and any resize before the user moves
+it) to the floor, feeds and structure (`Scene.structure_bounds`).
 
 Why three.js (measured on this machine, 2026-12):
 
@@ -53,7 +56,7 @@ import numpy as np
 
 from ..formats import atomic_write
 from .poses import POINTS, RobotTrack, fk_points
-from .scene import EVENT_KINDS, ROBOT_COLOURS, Scene, blocks_scene
+from .scene import EVENT_KINDS, OVERLAP, ROBOT_COLOURS, Scene, blocks_scene, legend
 
 SPEEDS = (1, 2, 5, 10, 30, 60, 300, 1800, 3600, 7200, 36000)
 """Playback speeds offered (simulated seconds per second)."""
@@ -108,6 +111,8 @@ def scene_payload(scene: Scene) -> dict:
     """The JSON the page reads: small fields as JSON; arrays as {offset, count, dtype} into ``bin``,
     one gzipped, base64-encoded buffer (robot points as wrapped int16 differences between samples)."""
     lo, hi = scene.bounds()
+    flo, fhi = scene.structure_bounds(headroom=2.0 if scene.robots else 0.0)  # a robot on top, arm up
+    entries, note = legend(scene)
     peak = max([float(np.abs(r.points).max()) for r in scene.robots if len(r.points)] + [1.0])
     pscale = peak / 32000.0  # L per int16 unit: about 3e-5 L for a 1 L scene
     c = scene.changes
@@ -127,6 +132,9 @@ def scene_payload(scene: Scene) -> dict:
         "palette": [list(p) for p in scene.palette], "floor": None if scene.floor is None else list(scene.floor),
         "used": sorted({0, *(int(v) for v in np.unique(c["state"]))}),
         "feeds": [list(f) for f in scene.feeds], "bounds": [lo.tolist(), hi.tolist()],
+        "frame": [flo.tolist(), fhi.tolist()], "overlap": OVERLAP,
+        "legend": [[name, col, list(codes)] for name, col, codes in entries], "note": note,
+        "verdict": None if scene.verdict is None else list(scene.verdict),
         "speeds": list(SPEEDS) if scene.time_label == "time" else [0.5, 1, 2, 5],
         "speed": speed if scene.time_label == "time" else 1,
         "blocks": pk.add(scene.blocks, "i4"),

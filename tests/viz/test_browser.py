@@ -106,3 +106,67 @@ def test_plan_and_navigation_pages_load_in_the_browser_without_errors(browser, t
         assert sum(page.evaluate("smacViewer.counts()")[1:]) == blocks
         assert errors == []
         page.close()
+
+
+def test_a_failed_run_shows_its_verdict_and_never_two_blocks_in_one_cell(browser, failed_run):
+    from smac_opt.viz.scene import load_run
+
+    scene = load_run(failed_run)
+    page, errors = open_page(browser, failed_run / "run.html")
+    assert page.inner_text("#verdict") == scene.verdict[1] and scene.verdict[0] == "failed"
+    assert page.evaluate("getComputedStyle(document.getElementById('verdict')).color") == "rgb(198, 40, 40)"
+    for t in np.linspace(0.0, scene.t_end, 41):                             # the page hides what drawn_at hides
+        page.evaluate(f"smacViewer.setTime({t})")
+        _, state, drawn = scene.drawn_at(float(t))
+        assert sorted(page.evaluate("smacViewer.hidden()")) == sorted(
+            int(b) for b, s, d in zip(scene.blocks, state, drawn) if s and not d), f"t={t}"
+    assert page.evaluate("smacViewer.hidden()") == [1]                      # at the end: block 1 under block 0
+    # hovering the carried block says what lies hidden in its cell
+    page.evaluate("smacViewer.setTime(smacViewer.tEnd)")
+    centre = scene.block_positions_at(scene.t_end)[0][0]
+    px, py = page.evaluate(f"smacViewer.project({centre[0] - 0.3}, {centre[1] - 0.47}, {centre[2]})")
+    page.mouse.move(px, py)
+    page.wait_for_selector("#tip", state="visible", timeout=5_000)
+    assert "block 0 · carried" in page.inner_text("#tip") and "block 1 (loose) lies in cell" in page.inner_text("#tip")
+    assert errors == []
+    page.close()
+
+
+def in_view(page, points) -> bool:
+    box = page.evaluate("(() => { const r = document.querySelector('#app canvas').getBoundingClientRect();"
+                        " return [r.left, r.top, r.right, r.bottom]; })()")
+    for x, y, z in points:
+        px, py = page.evaluate(f"smacViewer.project({x}, {y}, {z})")
+        if not (box[0] <= px <= box[2] and box[1] <= py <= box[3]):
+            return False
+    return True
+
+
+def test_the_first_view_frames_the_whole_floor_and_every_feed(browser, cube_run, tmp_path):
+    plan = tmp_path / "plan.html"
+    r = CliRunner().invoke(app, ["plan", "stairs", "--robots", "2", "--feed", "sides", "--html", str(plan)])
+    assert r.exit_code == 0, r.output
+    for html in (plan, cube_run / "run.html"):
+        import json
+        import re
+
+        data = json.loads(re.search(r'id="smac-data">(.*?)</script>', html.read_text(), re.S).group(1))
+        x0, y0, x1, y1 = data["floor"]
+        corners = [(x, y, 0.0) for x in (x0, x1 + 1) for y in (y0, y1 + 1)]
+        feeds = [(fx + dx, fy + dy, 0.0) for fx, fy in data["feeds"] for dx in (0, 1) for dy in (0, 1)]
+        assert len(data["feeds"]) == (4 if html == plan else 1)
+        page, errors = open_page(browser, html)
+        assert in_view(page, corners + feeds)
+        page.set_viewport_size({"width": 600, "height": 900})                # refitted on resize
+        assert in_view(page, corners + feeds)
+        assert errors == []
+        page.close()
+
+
+def test_the_address_hash_t_opens_the_page_at_that_time(browser, cube_run):
+    page = browser.new_page(viewport=SIZE)
+    page.goto((cube_run / "run.html").resolve().as_uri() + "#t=600")
+    page.wait_for_function("document.body.dataset.ready === '1'", timeout=60_000)
+    assert page.evaluate("smacViewer.time()") == 600.0
+    assert "#t=SECONDS" in page.inner_text("#help")
+    page.close()

@@ -12,7 +12,8 @@ import pytest
 from smac_opt.design import InchwormGeometry
 from smac_opt.errors import InvalidInputError
 from smac_opt.lattice import Face
-from smac_opt.viz.scene import CARRIED, EVENT_KINDS, GONE, LOOSE, OFFLINE, PLACED, RUN_PALETTE, load_run, run_scene
+from smac_opt.viz.scene import (CARRIED, EVENT_KINDS, GONE, LOOSE, OFFLINE, PLACED, RUN_PALETTE, legend, load_run,
+                             run_scene, verdict_of)
 
 G = InchwormGeometry.paper()
 
@@ -156,3 +157,68 @@ def test_a_log_without_a_site_header_is_one_clear_error(tmp_path):
         load_run(tmp_path)
     with pytest.raises(InvalidInputError, match="no run at"):
         load_run(tmp_path / "missing")
+
+
+def test_a_block_fed_into_the_cell_a_carried_block_still_fills_is_drawn_once_that_block_clears_it():
+    """The operator feeds the next block (8) into the feed cell as soon as block 7 is picked there; the
+    two would be drawn in one another (z-fighting) until the carrier lifts 7 out."""
+    events = one_block_log()
+    events.insert(3, {"t": 30.0, "robot": None, "event": "fed", "block": 8, "cell": [-1, -1, 0]})
+    scene = run_scene(events)
+
+    def drawn(t):
+        centre, state, shown = scene.drawn_at(t)
+        return {int(b): RUN_PALETTE[s][0].split(" ")[0] for b, s, d in zip(scene.blocks, state, shown) if d}
+
+    assert [drawn(t) for t in (0.0, 30.0, 60.0)] == [
+        {7: "loose"}, {7: "carried"}, {7: "placed", 8: "loose"}]
+    assert [int(s) for s in scene.states_at(30.0)[0]] == [CARRIED, LOOSE]      # 8 is there, only not drawn
+    # the first instant the carried block no longer overlaps the feed cell, 8 is drawn
+    later = [t for t in np.linspace(30.0, 60.0, 301) if 8 in drawn(float(t))]
+    centre = scene.block_positions_at(later[0])[0][0]
+    assert np.abs(centre - [-0.5, -0.5, 0.5]).max() >= 0.94
+
+
+def test_the_verdict_is_the_summarys_or_else_what_the_log_alone_shows():
+    events = one_block_log()
+    assert verdict_of({"success": True, "blocks_placed": 1, "blocks_required": 1}, events) == (
+        "success", "success: 1/1 blocks placed")
+    assert verdict_of({"success": False, "failure": "deadlock: robot 0 waits", "blocks_placed": 0,
+                       "blocks_required": 1}, events) == (
+        "failed", "FAILED (0/1 blocks placed): deadlock: robot 0 waits")
+    assert verdict_of(None, events[:3]) == ("failed", "did not finish: 0/1 blocks placed (no summary.json)")
+    assert verdict_of(None, events) == ("unknown", "verdict unknown (no summary.json): 1/1 blocks placed")
+    assert run_scene(events[:3]).verdict == verdict_of(None, events[:3])
+
+
+def test_a_run_legend_lists_placed_loose_and_carried_even_at_zero_and_the_rest_when_present():
+    names = [name for name, _, _ in legend(run_scene(one_block_log()[:3]))[0]]      # nothing placed yet
+    assert names == ["placed (LED green)", "loose (LED flashing yellow)", "carried"]
+    events = one_block_log() + [{"t": 90.0, "robot": None, "event": "block-offline", "cell": [0, 0, 0]}]
+    entries, note = legend(run_scene(events))
+    assert [(name, codes) for name, _, codes in entries] == [
+        ("placed (LED green)", (PLACED,)), ("loose (LED flashing yellow)", (LOOSE,)), ("carried", (CARRIED,)),
+        ("offline (LED red)", (OFFLINE,))]
+    assert note == ""
+
+
+def test_a_plan_legend_has_one_entry_per_claiming_robot_and_says_what_its_shades_mean():
+    from smac_opt import structures
+    from smac_opt.planning import plan_construction
+    from smac_opt.site import Site
+    from smac_opt.viz.web import plan_scene
+
+    s = structures.stairs()
+    scene = plan_scene(plan_construction(s, site=Site.default(s, 2, seed=0)))
+    entries, note = legend(scene)
+    assert [name for name, _, _ in entries] == ["claimed by R0", "claimed by R1"]
+    assert sorted(k for _, _, codes in entries for k in codes) == sorted(
+        int(v) for v in np.unique(scene.changes["state"]))                    # every block counted once
+    assert "shade" in note and not any("shade" in name for name, _, _ in entries)
+
+
+def test_the_structure_box_holds_the_floor_the_feeds_and_the_resting_cells_not_the_robots():
+    scene = run_scene(one_block_log())
+    lo, hi = scene.structure_bounds(headroom=1.0)
+    assert lo.tolist() == [-1.0, -1.0, 0.0] and hi.tolist() == [3.0, 3.0, 2.0]
+    assert scene.bounds()[1][2] > hi[2] - 1.0                                   # the robot reaches higher

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from smac_opt.cli import app
 from smac_opt.errors import InvalidInputError
 from smac_opt.viz.scene import load_run
-from smac_opt.viz.video import FrameRenderer, frame_times, write_video
+from smac_opt.viz.video import FrameRenderer, _project, frame_times, write_video
 
 
 def test_the_video_has_the_frames_asked_for_at_the_fps_asked_for(cube_run, tmp_path):
@@ -59,3 +59,29 @@ def test_smac_view_video_writes_the_frames_and_duration_asked_for(cube_run, tmp_
     meta = iio.immeta(out, plugin="FFMPEG")
     assert len(list(iio.imiter(out, plugin="FFMPEG"))) == 12 and meta["duration"] == pytest.approx(2.0, abs=0.01)
     assert not (tmp_path / "run.html").exists()                            # only the video was asked for
+
+
+def test_the_last_frames_give_the_verdict_of_a_failed_run_and_of_a_successful_one(cube_run, failed_run):
+    for run, text in ((cube_run, "success: 27/27 blocks placed"),
+                      (failed_run, "FAILED (0/2 blocks placed): t=105.0 s: robot 0 picks block 1 while "
+                                   "holding block 0")):
+        scene = load_run(run)
+        r = FrameRenderer(scene, size=(640, 360))
+        r.frame(0.0)
+        assert r.verdict.get_text() == ""
+        r.frame(scene.t_end)
+        assert " ".join(r.verdict.get_text().split()) == text                # wrapped to the frame's width
+    assert "loose: 1\ncarried: 1" in r.clock.get_text()                       # 0 counts are listed too
+    assert "placed: 0" in r.clock.get_text()
+
+
+def test_the_view_is_fitted_to_the_floor_and_the_structure(cube_run):
+    scene = load_run(cube_run)
+    r = FrameRenderer(scene, size=(640, 360))
+    lo, hi = scene.structure_bounds(headroom=1.0)
+    box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    xy = _project(box)
+    (x0, x1), (y0, y1) = r.ax.get_xlim(), r.ax.get_ylim()
+    assert xy[:, 0].min() >= x0 and xy[:, 0].max() <= x1 and xy[:, 1].min() >= y0 and xy[:, 1].max() <= y1
+    # it fills the frame's width or its height, but for a small margin
+    assert max(np.ptp(xy[:, 0]) / (x1 - x0), np.ptp(xy[:, 1]) / (y1 - y0)) > 0.8

@@ -99,3 +99,24 @@ def test_the_readme_viewer_commands_run_as_written(cube_run, tmp_path, monkeypat
         assert r.exit_code == 0, r.output
     assert (tmp_path / "pyramid.html").read_text() == (cube_run / "run.html").read_text()
     assert (tmp_path / "run.mp4").stat().st_size > 1000
+
+
+def page_data(html) -> dict:
+    import json
+    import re
+
+    return json.loads(re.search(r'id="smac-data">(.*?)</script>', html.read_text(), re.S).group(1))
+
+
+def test_the_page_gives_the_runs_verdict_from_its_summary_or_else_from_the_log(cube_run, failed_run, tmp_path):
+    assert page_data(cube_run / "run.html")["verdict"] == ["success", "success: 27/27 blocks placed"]
+    failed = ["failed", "FAILED (0/2 blocks placed): t=105.0 s: robot 0 picks block 1 while holding block 0"]
+    assert page_data(failed_run / "run.html")["verdict"] == failed               # as simulate --out wrote it
+    run = tmp_path / "run"
+    shutil.copytree(failed_run, run)
+    (run / "run.html").unlink()
+    assert runner.invoke(app, ["view", str(run)]).exit_code == 0
+    assert page_data(run / "run.html")["verdict"] == failed                      # smac view reads summary.json
+    (run / "summary.json").unlink()
+    assert runner.invoke(app, ["view", str(run)]).exit_code == 0
+    assert page_data(run / "run.html")["verdict"] == ["failed", "did not finish: 0/2 blocks placed (no summary.json)"]

@@ -50,7 +50,8 @@ sun.position.set(0.4, -0.7, 1.0);
 scene.add(sun);
 
 const lo = D.bounds[0], hi = D.bounds[1];
-const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 3);
+const flo = D.frame[0], fhi = D.frame[1];  // floor, feeds, structure: what the first view frames
+const centre = new THREE.Vector3((flo[0] + fhi[0]) / 2, (flo[1] + fhi[1]) / 2, (flo[2] + fhi[2]) / 2);
 const size = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 4);
 
 if (D.floor) {
@@ -119,6 +120,10 @@ for (const path of D.paths) {
 // ---- state at time t --------------------------------------------------------------------------------
 const st = new Uint8Array(B), cx = new Int32Array(B), cy = new Int32Array(B), cz = new Int32Array(B), car = new Int16Array(B);
 let applied = 0, shownT = -Infinity;
+// resting blocks by cell, and those hidden because a carried block overlaps their cell (a feed's next
+// block under the block just picked there): no two boxes drawn in one another (Scene.drawn_at)
+const resting = new Map(), hidden = [], hiddenBy = new Map();
+const cellKey = (x, y, z) => ((x + 2048) * 4096 + (y + 2048)) * 4096 + (z + 2048);  // a number: no string per block
 function rewind() { st.fill(0); car.fill(-1); applied = 0; }
 rewind();
 const M = new THREE.Matrix4(), ZERO = new THREE.Matrix4().makeScale(0, 0, 0);
@@ -151,6 +156,12 @@ function setTime(t) {
   shownT = t;
   robots.forEach((r, k) => robotSample(r, t, poses[k]));
   counts.fill(0);
+  if (full) resting.clear();
+  for (const i of hidden) if (!full && st[i] !== 0 && car[i] < 0) {  // shown again unless hidden below
+    M.makeTranslation(cx[i] + 0.5, cy[i] + 0.5, cz[i] + 0.5); blockMesh.setMatrixAt(i, M);
+  }
+  hidden.length = 0;
+  const carried = [];
   for (let i = 0; i < B; i++) {
     counts[st[i]]++;
     if (car[i] >= 0 && st[i] !== 0) {
@@ -161,11 +172,29 @@ function setTime(t) {
       M.makeBasis(XA, YA, ZA).setPosition(P[o] - 0.5 * ZA.x, P[o + 1] - 0.5 * ZA.y, P[o + 2] - 0.5 * ZA.z);
       blockMesh.setMatrixAt(i, M);
       blockMesh.setColorAt(i, palette[st[i]]);
+      carried.push(P[o] - 0.5 * ZA.x, P[o + 1] - 0.5 * ZA.y, P[o + 2] - 0.5 * ZA.z, i);
     } else if (full) {
       if (st[i] === 0) blockMesh.setMatrixAt(i, ZERO);
-      else { M.makeTranslation(cx[i] + 0.5, cy[i] + 0.5, cz[i] + 0.5); blockMesh.setMatrixAt(i, M); }
+      else {
+        M.makeTranslation(cx[i] + 0.5, cy[i] + 0.5, cz[i] + 0.5); blockMesh.setMatrixAt(i, M);
+        resting.set(cellKey(cx[i], cy[i], cz[i]), i);
+      }
       blockMesh.setColorAt(i, palette[st[i]]);
     }
+  }
+  hiddenBy.clear();
+  for (let c = 0; c < carried.length; c += 4) {  // the cells whose centre is within 1 L on every axis
+    const px = carried[c], py = carried[c + 1], pz = carried[c + 2];
+    for (const x of [Math.floor(px - 0.5), Math.ceil(px - 0.5)])
+      for (const y of [Math.floor(py - 0.5), Math.ceil(py - 0.5)])
+        for (const z of [Math.floor(pz - 0.5), Math.ceil(pz - 0.5)]) {
+          const i = resting.get(cellKey(x, y, z));
+          if (i === undefined || st[i] === 0 || car[i] >= 0 || hidden.includes(i)) continue;
+          if (Math.max(Math.abs(x + 0.5 - px), Math.abs(y + 0.5 - py), Math.abs(z + 0.5 - pz)) >= D.overlap) continue;
+          blockMesh.setMatrixAt(i, ZERO);
+          hidden.push(i);
+          hiddenBy.set(carried[c + 3], i);
+        }
   }
   blockMesh.instanceMatrix.needsUpdate = true;
   if (blockMesh.instanceColor) blockMesh.instanceColor.needsUpdate = true;
@@ -199,6 +228,21 @@ function setTime(t) {
 
 // ---- camera: orbit (drag), pan (right drag or shift), zoom (wheel) ------------------------------------
 const orbit = { target: centre.clone(), r: size * 1.55, az: -Math.PI / 3, el: 0.55 };
+let moved = false;  // the user turned, panned or zoomed: a resize keeps the view
+function fitCamera() {  // the distance at which all 8 corners of the frame box are in view, 6 % margin
+  const ce = Math.cos(orbit.el);
+  const back = new THREE.Vector3(ce * Math.cos(orbit.az), ce * Math.sin(orbit.az), Math.sin(orbit.el));
+  const right = new THREE.Vector3(0, 0, 1).cross(back).normalize(), up = back.clone().cross(right);
+  const tanV = Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2) / 1.06, tanH = tanV * camera.aspect;
+  orbit.target.copy(centre);
+  let r = 1;
+  for (const x of [flo[0], fhi[0]]) for (const y of [flo[1], fhi[1]]) for (const z of [flo[2], fhi[2]]) {
+    const v = new THREE.Vector3(x, y, z).sub(centre);
+    const depth = v.dot(back);
+    r = Math.max(r, depth + Math.abs(v.dot(right)) / tanH, depth + Math.abs(v.dot(up)) / tanV);
+  }
+  orbit.r = r;
+}
 function placeCamera() {
   const ce = Math.cos(orbit.el);
   camera.position.set(orbit.target.x + orbit.r * ce * Math.cos(orbit.az), orbit.target.y + orbit.r * ce * Math.sin(orbit.az),
@@ -208,6 +252,7 @@ function placeCamera() {
 let drag = null;
 renderer.domElement.addEventListener('pointerdown', e => {
   drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+  moved = true;
   renderer.domElement.setPointerCapture(e.pointerId);
 });
 renderer.domElement.addEventListener('pointerup', () => { drag = null; });
@@ -230,6 +275,7 @@ renderer.domElement.addEventListener('pointermove', e => {
 });
 renderer.domElement.addEventListener('wheel', e => {
   e.preventDefault();
+  moved = true;
   orbit.r = Math.max(1, Math.min(size * 20, orbit.r * Math.exp(e.deltaY * 0.001)));
   placeCamera();
 }, { passive: false });
@@ -246,13 +292,17 @@ function describeAt(x, y) {  // hover text of the block drawn at page pixel (x, 
   const nx = ((x - rect.left) / rect.width) * 2 - 1, ny = -((y - rect.top) / rect.height) * 2 + 1;
   if (nx < -1 || nx > 1 || ny < -1 || ny > 1) return null;
   ray.setFromCamera(new THREE.Vector2(nx, ny), camera);
-  const hit = ray.intersectObject(blockMesh, false).find(h => st[h.instanceId] !== 0);
+  const hit = ray.intersectObject(blockMesh, false).find(h => st[h.instanceId] !== 0 && !hidden.includes(h.instanceId));
   if (!hit) return null;
   const i = hit.instanceId;
   if (D.labels) return D.labels[i];
   const where = car[i] >= 0 ? `held by R${robots[car[i] >> 1].id} (foot ${(car[i] & 1) + 1})`
                             : `cell (${cx[i]}, ${cy[i]}, ${cz[i]})`;
   let text = `block ${ids[i]} · ${D.palette[st[i]][0]} · ${where}`;
+  if (hiddenBy.has(i)) {
+    const j = hiddenBy.get(i);
+    text += `<br>block ${ids[j]} (${D.palette[st[j]][0].split(' (')[0]}) lies in cell (${cx[j]}, ${cy[j]}, ${cz[j]}), drawn once this one clears it`;
+  }
   if (!Number.isNaN(placedT[i])) text += `<br>placed at ${fmt(placedT[i])} by R${placedBy[i]}${placedT[i] > shownT ? ' (later)' : ''}`;
   return text;
 }
@@ -270,6 +320,8 @@ function hover() {
 const $ = id => document.getElementById(id);
 const slider = $('time'), playBtn = $('play'), speedSel = $('speed'), robotSel = $('robot');
 document.getElementById('title').textContent = D.title;
+if (D.verdict) { $('verdict').textContent = D.verdict[1]; $('verdict').className = D.verdict[0]; }
+else $('verdict').remove();
 slider.max = D.t_end;
 slider.step = D.t_end > 0 ? D.t_end / 10000 : 1;
 const speeds = D.speeds;
@@ -286,8 +338,9 @@ const ui = {
     const key = counts.join() + robots.map(r => t >= r.stopped).join();
     if (key === legendKey) return;  // rebuild the legend only when a count changes
     legendKey = key;
-    legend.innerHTML = D.palette.map((p, k) => k === 0 || !D.used.includes(k) ? '' :
-      `<div><span class="sw" style="background:${p[1]}"></span>${p[0]}: ${counts[k]}</div>`).join('') +
+    legend.innerHTML = D.legend.map(([name, colour, codes]) =>
+      `<div><span class="sw" style="background:${colour}"></span>${name}: ${codes.reduce((n, k) => n + counts[k], 0)}</div>`).join('') +
+      (D.note ? `<div class="note">${D.note}</div>` : '') +
       (R <= 12 ? robots.map(r => `<div><span class="sw" style="background:${r.colour}"></span>R${r.id}${t >= r.stopped ? ' (stopped)' : ''}</div>`).join('')
                : `<div>${R} robots (${robots.filter(r => t >= r.stopped).length} stopped)</div>`) +
       D.paths.map(p => `<div><span class="sw" style="background:${p.colour}"></span>${p.name} (${p.p.n / 3} faces)</div>`).join('');
@@ -311,6 +364,7 @@ function resize() {
   renderer.setSize(w, h, false);
   camera.aspect = w / Math.max(h, 1);
   camera.updateProjectionMatrix();
+  if (!moved) { fitCamera(); placeCamera(); }
 }
 window.addEventListener('resize', resize);
 resize();
@@ -340,6 +394,8 @@ window.smacViewer = {
   time: () => shownT,
   describeAt,
   counts: () => counts.slice(),
+  hidden: () => hidden.map(i => ids[i]),
+  verdict: () => (D.verdict ? D.verdict.slice() : null),
   project(x, y, z) {
     const v = new THREE.Vector3(x, y, z).project(camera), rect = renderer.domElement.getBoundingClientRect();
     return [rect.left + (v.x + 1) / 2 * rect.width, rect.top + (1 - v.y) / 2 * rect.height];
