@@ -632,9 +632,9 @@ class Simulation:
             pending = None
             for step, motion in zip(nav.path.steps, motions):
                 if not (yield from self._until_dockable(r, step.target)):
-                    pending = (step, motion, nav)
+                    pending = (step, motion)
                     break  # a block covers the face now, or its robot stays: plan again from here
-                yield from self._step(r, step, motion, nav)
+                yield from self._step(r, step, motion)
             self.log(r.id, "moved", to=str(r.face), steps=nav.path.inching)
         yield from self._lift_trailing(r)
         return True
@@ -717,14 +717,14 @@ class Simulation:
                 return top
         return None
 
-    def _step(self, r: Robot, step, motion, nav):
+    def _step(self, r: Robot, step, motion):
         """One inching step: reserve the target face, take the time (repeating failed carrying
         attempts), then the trailing foot's old face is free and the roles swap."""
         self.docked[step.target] = r.id
         if motion is None:
             d = self.config.step_s - (self.config.disengage_s if step.source is None else 0.0)
         else:
-            d = motion.trajectory.duration + nav.step_overhead_s(step)
+            d = motion.trajectory.duration + self.config.engage_s + (0.0 if step.source is None else self.config.disengage_s)
         fields = {"anchor": str(step.anchor), "anchor_foot": int(step.base_foot), "foot": int(step.moving_foot),
                   "from": None if step.source is None else str(step.source), "to": str(step.target),
                   "carrying": r.carrying, "carry_foot": None if r.carry_foot is None else int(r.carry_foot)}

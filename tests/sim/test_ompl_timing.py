@@ -80,3 +80,20 @@ def test_ompl_steps_are_the_planned_motions_plus_the_gripper_and_differ_from_the
     assert [e["to"] for e in paper.events if e["event"] == "step"] == [e["to"] for e in steps]  # same walks
     assert all(abs((e["t"] - e["start"]) - (40.0 if e["from"] else 30.0)) > 0.1 for e in steps)
     assert r.makespan_s != pytest.approx(paper.makespan_s, abs=1.0)
+
+
+def test_ompl_steps_charge_the_gripper_times_of_the_config():
+    # the navigator's own 20 s / 10 s were charged whatever SimConfig said, and the replay, which
+    # reads the config from the log's header, found every step of a slower gripper too short
+    s = structures.plane(2, 1)
+    plan = plan_construction(s, site=Site.default(s, 1))
+    config = SimConfig(timing="ompl", step_s=60.0, engage_s=35.0, disengage_s=15.0)
+    r = simulate(plan, config=config)
+    report = replay(r.events)
+    assert r.success and report.ok, report.first()
+    walks = _walks_again(r.events, plan.site.floor)
+    assert walks
+    for logged, nav in walks:
+        for e, motion in zip(logged, nav.motions):
+            gripper = 35.0 + (15.0 if e["from"] is not None else 0.0)
+            assert e["t"] - e["start"] == pytest.approx(motion.trajectory.duration + gripper, abs=LOG_TOL_S), e
