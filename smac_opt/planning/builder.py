@@ -216,11 +216,19 @@ class TaskBuilder:
         if stance != self.state.stance[robot]:
             self._emit(robot, "move", purpose, stance, nav)
 
-    def park(self, robot: int) -> None:
-        """An idle robot leaves any face that will be built on, for the nearest one that never will."""
+    def park(self, robot: int, clear: Collection[Column] = ()) -> None:
+        """An idle robot leaves any face that will be built on, or a column of ``clear``, for the
+        nearest one that never will be."""
         col = self._column(robot)
-        if not self.state.is_final(col):
-            self.move_toward(robot, (col[0], col[1], self.state.height(col)), "step-aside", avoid={col}, park=True)
+        if not self.state.is_final(col) or col in clear:
+            self.move_toward(robot, (col[0], col[1], self.state.height(col)), "step-aside", avoid={col, *clear},
+                             park=True)
+
+    def around_feeds(self, feeds: Iterable[Column]) -> set[Column]:
+        """Floor columns within one step beyond reach of ``feeds``: where a lean feeder works."""
+        r = self.stances.reach.radius + 1
+        return {(fx + dx, fy + dy) for fx, fy in feeds for dx in range(-int(r), int(r) + 1)
+                for dy in range(-int(r), int(r) + 1) if dx * dx + dy * dy <= r * r}
 
     def _column(self, robot: int) -> Column:
         c = self.state.stance[robot].cell
