@@ -225,8 +225,10 @@ class TaskBuilder:
                              park=True)
 
     def around_feeds(self, feeds: Iterable[Column]) -> set[Column]:
-        """Floor columns within one step beyond reach of ``feeds``: where a lean feeder works."""
-        r = self.stances.reach.radius + 1
+        """Columns within reach (`PlacementReach.radius`) of ``feeds``: where a lean feeder sets
+        blocks down. (One column more clears more floor: pyramid-316 with a feed per side, 16 robots
+        6.57 -> 5.67 h, but 4 robots 6.27 -> 7.21 h.)"""
+        r = self.stances.reach.radius
         return {(fx + dx, fy + dy) for fx, fy in feeds for dx in range(-int(r), int(r) + 1)
                 for dy in range(-int(r), int(r) + 1) if dx * dx + dy * dy <= r * r}
 
