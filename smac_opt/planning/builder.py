@@ -216,21 +216,11 @@ class TaskBuilder:
         if stance != self.state.stance[robot]:
             self._emit(robot, "move", purpose, stance, nav)
 
-    def park(self, robot: int, clear: Collection[Column] = ()) -> None:
-        """An idle robot leaves any face that will be built on, or a column of ``clear``, for the
-        nearest one that never will be."""
+    def park(self, robot: int) -> None:
+        """An idle robot leaves any face that will be built on, for the nearest one that never will."""
         col = self._column(robot)
-        if not self.state.is_final(col) or col in clear:
-            self.move_toward(robot, (col[0], col[1], self.state.height(col)), "step-aside", avoid={col, *clear},
-                             park=True)
-
-    def around_feeds(self, feeds: Iterable[Column]) -> set[Column]:
-        """Columns within reach (`PlacementReach.radius`) of ``feeds``: where a lean feeder sets
-        blocks down. (One column more clears more floor: pyramid-316 with a feed per side, 16 robots
-        6.57 -> 5.67 h, but 4 robots 6.27 -> 7.21 h.)"""
-        r = self.stances.reach.radius
-        return {(fx + dx, fy + dy) for fx, fy in feeds for dx in range(-int(r), int(r) + 1)
-                for dy in range(-int(r), int(r) + 1) if dx * dx + dy * dy <= r * r}
+        if not self.state.is_final(col):
+            self.move_toward(robot, (col[0], col[1], self.state.height(col)), "step-aside", avoid={col}, park=True)
 
     def _column(self, robot: int) -> Column:
         c = self.state.stance[robot].cell

@@ -475,12 +475,10 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
             order = placement_order(d.cells, d.centre, state.built)
             done[i] = (order, rnd.index, staffed[i])
             queues[i] = list(reversed(order))
-        used = {by_id[i].feed for i in rnd.divisions}
-        feeders = _feeders(rnd.idle, used, state, site) if builder.lean else {}
-        clear = builder.around_feeds(site.feeds[f] for f in used) if builder.lean else ()
+        feeders = _feeders(rnd.idle, {by_id[i].feed for i in rnd.divisions}, state, site) if builder.lean else {}
         for r in rnd.idle:
             if r not in feeders.values():
-                builder.park(r, clear)    # lean: out of the way of the feeders and their builders
+                builder.park(r)
         for i in rnd.divisions:
             builder.move_toward(staffed[i], done[i][0][0], "disperse")
         while any(queues.values()):

@@ -60,7 +60,7 @@ def test_a_robot_without_a_division_stays_at_the_feed_and_feeds():
     report = replay(result.events)
     assert result.success and report.ok, report.first()
     brigade = simulate(plan_construction(s, site=site))
-    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.42 h against 8.57 h
+    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.63 h against 8.57 h
 
 
 def test_a_lean_plan_that_walls_a_robot_in_is_made_again_as_a_brigade(corner4, monkeypatch):
