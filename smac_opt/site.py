@@ -91,6 +91,17 @@ def feed_layout(name: str, structure: Structure, margin: int = 1) -> tuple[Colum
     raise InvalidInputError(f"unknown feed layout {name!r}; choose one of {', '.join(FEED_LAYOUTS)}")
 
 
+def feed_columns(parts: Iterable[str | Column], structure: Structure, margin: int = 1) -> tuple[Column, ...]:
+    """Feed columns from ``parts`` (layout names, `FEED_LAYOUTS`, and ``(x, y)`` columns): layouts
+    resolved on the floor `FloorExtent.around` gives, in order, without repeats."""
+    cols: list[Column] = []
+    for part in parts:
+        for col in (feed_layout(part, structure, margin) if isinstance(part, str) else (part,)):
+            if col not in cols:
+                cols.append(col)
+    return tuple(cols)
+
+
 def parse_column(text: str, what: str = "--feed") -> Column:
     """Read ``'X,Y'`` (integers, lattice cells) such as ``'-1,-1'``."""
     parts = [p.strip() for p in str(text).split(",")]
@@ -123,7 +134,8 @@ class Site:
         if int(robots) != robots or robots < 1:
             raise InvalidInputError(f"robots must be a positive integer, got {robots!r}")
         floor = FloorExtent.around(structure, margin)
-        feed_cols = tuple((int(x), int(y)) for x, y in feeds) if feeds else ((floor.x0, floor.y0),)
+        feed_cols = (tuple((int(x), int(y)) for x, y in feeds) if feeds
+                     else feed_layout("corner", structure, margin))
         _check_feeds(feed_cols, floor, footprint(structure))
         taken = footprint(structure) | set(feed_cols)
         free = [c for c in floor.columns() if c not in taken]

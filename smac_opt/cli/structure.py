@@ -12,7 +12,7 @@ from .. import structures
 from ..errors import InvalidInputError
 from ..formats import check_save, load_structure, save_structure
 from ..lattice import Structure
-from ..site import FEED_LAYOUTS, Site, feed_layout, parse_column
+from ..site import FEED_LAYOUTS, Site, feed_columns, parse_column
 from ..planning.achievability import unsupported_cells
 from . import app
 from .output import check_figure_path, console, emit_json
@@ -116,21 +116,15 @@ def check_feeding(feeding: str) -> str:
 
 def parse_feeds(texts, structure, margin: int = 1):
     """``--feed`` values: ``X,Y`` columns and layout names (`site.FEED_LAYOUTS`, e.g. ``sides``), in order,
-    without repeats; None for none given (the site's default)."""
+    without repeats (`site.feed_columns`); None for none given (the site's default)."""
     if not texts:
         return None
-    feeds = []
+    parts = []
     for text in texts:
-        if text in FEED_LAYOUTS:
-            cols = feed_layout(text, structure, margin)
-        elif "," in text:
-            cols = (parse_column(text),)
-        else:
+        if text not in FEED_LAYOUTS and "," not in text:
             raise InvalidInputError(f"--feed {text!r}: give X,Y (two integers) or a layout: {', '.join(FEED_LAYOUTS)}")
-        for col in cols:
-            if col not in feeds:
-                feeds.append(col)
-    return feeds
+        parts.append(text if text in FEED_LAYOUTS else parse_column(text))
+    return list(feed_columns(parts, structure, margin))
 
 
 @app.command("check")

@@ -11,6 +11,7 @@ from .replay import ReplayReport, replay, replay_file
 from .study import StudyResult, fit_makespan, scalability
 
 __all__ = ["BEHAVIOURS", "PAPER_STEP_S", "SimConfig", "Simulation", "simulate", "PAPER_CARRY_STEP_FAILURE",
-           "Faults", "SimResult", "lower_bound_s", "LowerBound", "MoveSet", "lower_bound", "BlockNetwork", "Delivery", "Led", "NetworkConfig",
+           "Faults", "SimResult", "lower_bound_s", "LowerBound", "MoveSet", "lower_bound", "BlockNetwork", "Delivery",
+           "Led", "NetworkConfig",
            "StudyResult", "fit_makespan", "scalability", "BlockLedger", "LedgerError", "ReplayReport", "replay",
            "replay_file"]

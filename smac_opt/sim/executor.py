@@ -259,7 +259,8 @@ class Simulation:
             # nothing left to happen while robots still wait: a wait-for cycle. Break it: a robot
             # takes the block lying where it waits, or hands its own back, or one steps aside
             while self.failure is None and not all(r.done for r in self.robots if r.alive) \
-                    and self._breaks < MAX_DEADLOCK_BREAKS and (self._take_instead() or self._set_down() or self._break_deadlock()):
+                    and self._breaks < MAX_DEADLOCK_BREAKS \
+                    and (self._take_instead() or self._set_down() or self._break_deadlock()):
                 self._breaks += 1
                 self.env.run()
         except LedgerError as exc:
@@ -721,10 +722,11 @@ class Simulation:
         """One inching step: reserve the target face, take the time (repeating failed carrying
         attempts), then the trailing foot's old face is free and the roles swap."""
         self.docked[step.target] = r.id
+        c, docked = self.config, step.source is not None     # a foot that starts free has nothing to undock
         if motion is None:
-            d = self.config.step_s - (self.config.disengage_s if step.source is None else 0.0)
+            d = c.step_s - (0.0 if docked else c.disengage_s)
         else:
-            d = motion.trajectory.duration + self.config.engage_s + (0.0 if step.source is None else self.config.disengage_s)
+            d = motion.trajectory.duration + c.engage_s + (c.disengage_s if docked else 0.0)
         fields = {"anchor": str(step.anchor), "anchor_foot": int(step.base_foot), "foot": int(step.moving_foot),
                   "from": None if step.source is None else str(step.source), "to": str(step.target),
                   "carrying": r.carrying, "carry_foot": None if r.carry_foot is None else int(r.carry_foot)}

@@ -66,7 +66,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..formats import atomic_write, check_output_folder, load_structure
 from ..lattice import Structure
-from ..site import FEED_LAYOUTS, Column, feed_layout, parse_column
+from ..site import FEED_LAYOUTS, Column, feed_columns, parse_column
 from .executor import SimConfig
 from .study import DEFAULT_FEEDS, RECORD_VERSION, RunSpec, StudyResult, StudyRun, _robot_counts, execute
 from .sweep_table import (TABLE_COLUMNS, _typed, _with_extra, extra_dtypes, read_table,  # noqa: F401 (API)
@@ -90,12 +90,7 @@ class FeedConfig:
 
     def columns(self, structure: Structure, margin: int = 1) -> tuple[Column, ...]:
         """The feed columns on ``structure``'s floor, layouts resolved, in order, without repeats."""
-        cols: list[Column] = []
-        for part in self.parts:
-            for col in (feed_layout(part, structure, margin) if isinstance(part, str) else (part,)):
-                if col not in cols:
-                    cols.append(col)
-        return tuple(cols)
+        return feed_columns(self.parts, structure, margin)
 
 
 def feed_config(value, what: str = "feed configuration") -> FeedConfig:

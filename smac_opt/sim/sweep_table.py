@@ -1,11 +1,10 @@
 """The tidy table of a sweep (`sim.sweep`): one row per run, its columns and dtypes, CSV and Parquet.
 
 A row is made from a run's record (`study.execute`) alone, so a run reused from the store and a
-run done now give the same row. Busy fraction: a robot's Move + Build + Ferry seconds over the
-run's makespan (Update, waiting for the home block's answer, and Wait are idle), unless the
-summary reports its own ``busy_fraction``. The lower bound is the run summary's ``lower_bound_s``
-and ``ratio_to_lower_bound`` (NaN unless the run succeeded), plus any further ``lower_bound*``
-fields it carries (integers stay integers).
+run done now give the same row. Busy fraction: each robot's ``busy_fraction`` in the run's
+summary (`metrics`: stepping and gripping time over the makespan). The lower bound is the run
+summary's ``lower_bound_s`` and ``ratio_to_lower_bound`` (NaN unless the run succeeded), plus
+any further ``lower_bound*`` fields it carries (integers stay integers).
 Floats are written to CSV in full (shortest round-trip) precision, NaN as ``nan``;
 `read_table` gives back the same frame from either file.
 """
@@ -22,9 +21,6 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..formats import atomic_write
 
-BUSY_BEHAVIOURS = ("Move", "Build", "Ferry")
-"""A robot is busy while it walks, builds or ferries; Update (waiting for the home block's answer)
-and Wait are idle. ``busy_*`` columns: that time over the makespan, per robot."""
 TABLE_COLUMNS: dict[str, str] = {
     "structure": "str", "blocks": "int64", "feeds": "str", "feed_count": "int64", "robots": "int64",
     "seed": "int64", "claim": "str", "feeding": "str", "timing": "str",
@@ -53,7 +49,7 @@ def run_row(record: dict) -> dict:
     """The table row of one run record (`study.execute`)."""
     p, s = record["params"], record["summary"] or {}
     makespan = float(s.get("makespan_s", math.nan))
-    busy = [_busy(r, makespan) for r in record["robots"]]
+    busy = [float(r["busy_fraction"]) for r in record["robots"]]
     row = {
         "structure": p["structure"], "blocks": p["blocks"], "feeds": p["feeds"],
         "feed_count": len(p["feed_columns"]) if p["feed_columns"] is not None else 1,
@@ -76,14 +72,6 @@ def run_row(record: dict) -> dict:
     }
     row.update(_bound_fields(s))
     return row
-
-
-def _busy(robot: dict, makespan: float) -> float:
-    if "busy_fraction" in robot:  # the summary's own, when the executor reports one
-        return float(robot["busy_fraction"])
-    if not makespan > 0:
-        return math.nan
-    return sum(float(robot[b]) for b in BUSY_BEHAVIOURS) / makespan
 
 
 def _bound_fields(summary: dict) -> dict:
