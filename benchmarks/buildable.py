@@ -1,14 +1,15 @@
 """Every block accounted for: what gets built, checked by replaying each run's log (run by hand).
 
     python benchmarks/buildable.py table [--robots 1,2,4,8] [--faults step=0.2,loss=0.05] [--stop]
-                                         [--links paper|smac_code] [--only NAME,...]
+                                         [--links paper|smac_code] [--only NAME,...] [--no-repair]
     python benchmarks/buildable.py corpus [--n 200] [--robots 2]
     python benchmarks/buildable.py pyramid
 
 ``table``: the SMAC authors' blueprints (when ../shared/blueprints exists) and every built-in,
-planned and simulated with each robot count (paper timing, seed 0). A run either completes or
-the plan is refused before anything is simulated (the reason is shown); a run that starts and
-stops half-built is a FAILED row. ``--stop`` stops robot 0 at a third of the fault-free makespan.
+planned and simulated with each robot count (paper timing, seed 0). A plan that is refused is
+planned again with temporary blocks (stairs, falsework: `smac_opt.planning.repair`; the row
+names the rung). A run either completes or the plan is refused before anything is simulated
+(the reason is shown); a run that starts and stops half-built is a FAILED row. ``--stop`` stops robot 0 at a third of the fault-free makespan.
 ``corpus``: the seeded random corpus (`smac_opt.corpus`): completed / refused at plan time
 (by reason) / failed. ``pyramid``: pyramid-316 with 1-4 robots. Every simulated run is replayed
 from its event log alone (`smac_opt.sim.replay`); ``replay`` says whether it came out clean.
@@ -29,6 +30,7 @@ from pathlib import Path
 from smac_opt import InchwormGeometry, structures
 from smac_opt.errors import SmacError
 from smac_opt.planning import is_achievable, plan_construction
+from smac_opt.planning.repair import plan_repaired
 from smac_opt.sim import Faults, replay, simulate
 from smac_opt.site import Site
 
@@ -36,14 +38,20 @@ BLUEPRINTS = Path(__file__).resolve().parents[2] / "shared" / "blueprints"
 
 
 def run_one(name: str, structure, robots: int, faults: str | None = None, stop_fraction: float | None = None,
-            links: str = "paper") -> dict:
-    """Plan and simulate once (``links``: "paper" or "smac_code"); a dict row for the tables."""
-    row = {"name": name, "blocks": len(structure), "robots": robots}
+            links: str = "paper", repair: bool = True) -> dict:
+    """Plan and simulate once (``links``: "paper" or "smac_code"; ``repair``: a refused plan is
+    planned again with temporary blocks, `planning.repair`); a dict row for the tables."""
+    row = {"name": name, "blocks": len(structure), "robots": robots, "rung": "none", "temporary": 0}
     t0 = time.perf_counter()
     geometry = getattr(InchwormGeometry, links)()
     try:
-        plan = plan_construction(structure, site=Site.default(structure, robots), divisions="graph", name=name,
-                                 geometry=geometry)
+        if repair:
+            repaired = plan_repaired(structure, robots, divisions="graph", name=name, geometry=geometry)
+            plan = repaired.plan
+            row.update(rung=repaired.rung, temporary=0 if repaired.scaffold is None else len(repaired.scaffold.cells))
+        else:
+            plan = plan_construction(structure, site=Site.default(structure, robots), divisions="graph", name=name,
+                                     geometry=geometry)
     except SmacError as exc:
         return {**row, "outcome": "refused", "reason": str(exc), "wall_s": time.perf_counter() - t0}
     spec = Faults.parse(faults)
@@ -74,8 +82,10 @@ def named_structures() -> list[tuple[str, object]]:
 def _row_text(r: dict) -> str:
     if r["outcome"] == "refused":
         return f"{r['name']:>16} {r['blocks']:>5} {r['robots']:>3}  refused at plan time: {_reason(r['reason'])}"
+    repair = "" if r["rung"] == "none" else f"  with {r['rung']} ({r['temporary']} temporary)"
     return (f"{r['name']:>16} {r['blocks']:>5} {r['robots']:>3}  {r['outcome']:<9} {r['placed']:>5}/{r['required']:<5}"
             f" {r['makespan_h']:>7.1f} h {r['wall_s']:>7.1f} s  replay {'clean' if r['replay'] else r['replay_first']}"
+            + repair
             + (f"  ({r['failure']})" if r["failure"] else ""))
 
 
@@ -94,13 +104,13 @@ def _jobs(fn, args: list[tuple], jobs: int) -> list[dict]:
         return list(pool.map(fn, *zip(*args)))
 
 
-def table(robot_counts: list[int], faults: str | None, stop: bool, jobs: int, links: str, only: str | None
-          ) -> None:
+def table(robot_counts: list[int], faults: str | None, stop: bool, jobs: int, links: str, only: str | None,
+          repair: bool = True) -> None:
     print(f"# blueprints and built-ins x robots {robot_counts}, {links} links, faults {faults or 'none'}"
           f"{', robot 0 stops at 1/3 of the run' if stop else ''} - Python {platform.python_version()}")
     print(f"{'structure':>16} {'blocks':>5} {'n':>3}  outcome   placed/req  makespan     wall")
     names = None if only is None else set(only.split(","))
-    args = [(name, s, n, faults, 1 / 3 if stop and n > 1 else None, links) for name, s in named_structures()
+    args = [(name, s, n, faults, 1 / 3 if stop and n > 1 else None, links, repair) for name, s in named_structures()
             for n in robot_counts if names is None or name in names]
     for r in _jobs(run_one, args, jobs):
         print(_row_text(r), flush=True)
@@ -160,10 +170,11 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--links", choices=("paper", "smac_code"), default="paper")
     parser.add_argument("--only", default=None, help="structure names, comma-separated")
+    parser.add_argument("--no-repair", action="store_true", help="refuse instead of planning with temporary blocks")
     a = parser.parse_args()
     counts = [int(v) for v in a.robots.split(",")]
     if a.what == "table":
-        table(counts, a.faults, a.stop, a.jobs, a.links, a.only)
+        table(counts, a.faults, a.stop, a.jobs, a.links, a.only, not a.no_repair)
     elif a.what == "corpus":
         corpus_run(a.n, counts[0], a.jobs)
     else:

@@ -45,8 +45,8 @@ def demo(out: Annotated[Path, typer.Option("--out", help="Folder for figures.")]
         console.print(f"  {name:14s} {len(s):5d} blocks  {verdict}")
     pyramid = structures.get("pyramid")
     written = [save_figure(plot_structure(pyramid, title="pyramid: 316 blocks (paper §V)"), out / "pyramid.png")]
-    plan, result = run_simulation(pyramid, 4, seed=0, claim="auction", timing="paper", faults=None,
-                                  show_progress=console.is_terminal, feeds=feed)
+    plan, result, _ = run_simulation(pyramid, 4, seed=0, claim="auction", timing="paper", faults=None,
+                                     show_progress=console.is_terminal, feeds=feed)
     console.print(f"\n[bold]plan[/bold]: pyramid, 4 robots: {sum(len(layer.divisions) for layer in plan.layers)} "
                   f"divisions over {len(plan.layers)} layers, {len(plan.tasks())} tasks, {plan.wall_time:.2f} s")
     written.append(save_figure(plot_plan(plan), out / "pyramid_plan.png"))

@@ -18,7 +18,8 @@ from .output import (
     seed_option,
 )
 from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
-                        StructureArg, UpAxisOpt, check_feeding, scaffold_for, site_for, structure_name)
+                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, scaffold_for, site_for,
+                        structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -46,10 +47,12 @@ def plan(
     scaffold_method: ScaffoldMethodOpt = None,
     props: PropsOpt = False,
     stairs: StairsOpt = False,
+    repair: RepairOpt = True,
 ) -> None:
     """Plan the build: divisions per layer, claims, ferry routes and the ordered tasks.
 
-    Exit 0 planned, 1 structure not achievable (names the cells) or no solver result, 2 bad input.
+    Exit 0 planned, 1 structure not achievable or a block the robot cannot set (names the cells,
+    after the repairs tried) or no solver result, 2 bad input.
     """
     check_count(robots, "--robots", 1, MAX_ROBOTS)
     if claim not in CLAIM_RULES:
@@ -68,9 +71,17 @@ def plan(
     name = structure_name(structure)
     temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
                              time_limit=time_limit)
-    site = site_for(s, robots, feeds=feed, seed=seed, scaffold=temporary)
-    result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit, name=name,
-                               scaffold=temporary, feeding=feeding)
+    repaired = None
+    if repair and temporary is None:
+        from ..planning.repair import plan_repaired
+
+        repaired = plan_repaired(s, robots, feeds=feed_parts(feed), seed=seed, name=name, time_limit=time_limit,
+                                 claim=claim, divisions=divisions, feeding=feeding)
+        result = repaired.plan
+    else:
+        site = site_for(s, robots, feeds=feed, seed=seed, scaffold=temporary)
+        result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit,
+                                   name=name, scaffold=temporary, feeding=feeding)
     if save is not None:
         with atomic_write(save) as fh:
             fh.write(result.to_json())
@@ -83,9 +94,14 @@ def plan(
 
         write_html(plan_scene(result), html)
     if json_out:
-        emit_json({**result.to_dict(), "summary": result.summary()})
+        emit_json({**result.to_dict(), "summary": result.summary(),
+                   **({} if repaired is None else {"repair": repaired.to_dict()})})
         return
     _print_summary(result)
+    if repaired is not None and repaired.rung != "none":
+        from .simulate import repair_line
+
+        console.print(repair_line(repaired))
     for path in (save, plot, html):
         if path is not None:
             console.print(f"wrote {path}")

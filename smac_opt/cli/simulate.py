@@ -22,7 +22,8 @@ from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
 from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
-                        StructureArg, UpAxisOpt, check_feeding, scaffold_for, site_for, structure_name)
+                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, scaffold_for, site_for,
+                        structure_name)
 
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png", "run.html")
@@ -50,14 +51,17 @@ def geometry_named(name: str):
 
 def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str, faults: str | None,
                    show_progress: bool, feed_interval_s: float = 0.0, links: str = "paper", scaffold=None,
-                   feeds=None, feeding: str = "brigade"):
+                   feeds=None, feeding: str = "brigade", repair: bool = False, name: str = "structure"):
     """Plan (every task checked with the real kinematics, or refused) and simulate; returns
-    (plan, result). Every option is checked before the plan is made. Shared by `smac simulate`
-    and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with and take out;
-    ``feeds``: the ``--feed`` texts (`structure.parse_feeds`), None for the default; ``feeding``:
-    brigade or lean (`planning.plan.FEEDING`)."""
+    (plan, result, repaired). Every option is checked before the plan is made. Shared by
+    `smac simulate` and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with
+    and take out; ``feeds``: the ``--feed`` texts (`structure.feed_parts`), None for the default;
+    ``feeding``: brigade or lean (`planning.plan.FEEDING`); ``repair`` (without ``scaffold``):
+    a refused plan is planned again with temporary blocks (`planning.repair.plan_repaired`,
+    returned as ``repaired``, else None)."""
     from ..planning import plan_construction
     from ..planning.claims import CLAIM_RULES
+    from ..planning.repair import plan_repaired
     from ..sim import Faults, SimConfig, simulate
 
     geometry = geometry_named(links)
@@ -70,13 +74,26 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True, disable=not show_progress) as bar:
         bar.add_task("planning (every grip and walk checked)", total=None)
-        plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold,
-                                 feeding=feeding)
+        repaired = None
+        if repair and scaffold is None:
+            repaired = plan_repaired(structure, robots, feeds=feed_parts(feeds), seed=seed, geometry=geometry,
+                                     name=name, claim=claim, feeding=feeding)
+            plan = repaired.plan
+            fault_spec.check(structure, robots, floor=plan.site.floor.columns())
+        else:
+            plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold,
+                                     feeding=feeding, name=name)
         bar.update(bar.task_ids[0], visible=False)
         task = bar.add_task("placing blocks", total=plan.blocks)
         result = simulate(plan, geometry, config=config, faults=fault_spec,
                           progress=lambda placed, required: bar.update(task, completed=placed, total=required))
-    return plan, result
+    return plan, result, repaired
+
+
+def repair_line(repaired) -> str:
+    """One line: which temporary blocks the plan needed, and why the plain plan was refused."""
+    return (f"repaired with {repaired.rung} ({len(repaired.scaffold.cells)} temporary blocks); without them: "
+            f"{repaired.attempts[0].refused}")
 
 
 def robots_table(result) -> Table:
@@ -122,10 +139,12 @@ def simulate_cmd(
     scaffold_method: ScaffoldMethodOpt = None,
     props: PropsOpt = False,
     stairs: StairsOpt = False,
+    repair: RepairOpt = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary JSON.")] = False,
 ) -> None:
     """Build STRUCTURE in simulation with N robots. Exit 1 if the plan is refused (a block the robot
-    cannot grip or carry there, named) or the build does not complete (the first broken rule, named)."""
+    cannot grip or carry there, named, after the repairs tried) or the build does not complete (the
+    first broken rule, named)."""
     from ..sim import replay
 
     check_count(robots, "--robots", 1, MAX_ROBOTS)
@@ -138,13 +157,17 @@ def simulate_cmd(
         temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
                                  geometry=geometry_named(links))
         show = not json_out and sys.stdout.isatty()
-        plan, result = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
-                                      show_progress=show, feed_interval_s=interval, links=links,
-                                      scaffold=temporary, feeds=feed, feeding=feeding)
+        plan, result, repaired = run_simulation(s, robots, seed=seed, claim=claim, timing=timing, faults=faults,
+                                                show_progress=show, feed_interval_s=interval, links=links,
+                                                scaffold=temporary, feeds=feed, feeding=feeding, repair=repair,
+                                                name=name)
+        if repaired is not None:
+            temporary = repaired.scaffold
         report = replay(result.events)
         summary = {"structure": name, "robots_count": robots, "seed": seed, "claim": claim, "feeding": plan.feeding,
                    "timing": timing, "links": links, **result.to_dict(),
                    **({} if temporary is None else {"scaffold": temporary.to_dict()}),
+                   **({} if repaired is None else {"repair": repaired.to_dict()}),
                    "replay": {"ok": report.ok, "first_violation": report.first()}}
         if out is not None:
             write_run(out, summary, result, title=f"{structure_name(structure)}, {robots} robots")
@@ -156,6 +179,8 @@ def simulate_cmd(
         emit_json(summary)
     else:
         console.print(robots_table(result))
+        if repaired is not None and repaired.rung != "none":
+            console.print(repair_line(repaired))
         if temporary is not None:
             console.print(f"scaffold: {result.scaffold_placed} temporary block(s) placed and "
                           f"{result.scaffold_removed} taken out; {len(temporary.props)} prop(s) stay")

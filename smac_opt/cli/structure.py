@@ -12,7 +12,7 @@ from .. import structures
 from ..errors import InvalidInputError
 from ..formats import check_save, load_structure, save_structure
 from ..lattice import Structure
-from ..site import FEED_LAYOUTS, Site, feed_columns, parse_column
+from ..site import FEED_LAYOUTS, parse_column
 from ..planning.achievability import unsupported_cells
 from . import app
 from .output import check_figure_path, console, emit_json
@@ -95,15 +95,17 @@ def scaffold_for(s: Structure, name: str, *, scaffold: bool, method: str | None,
                          stairs=carry_climb(geometry) if stairs else None)
 
 
-def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
-    """`Site.default`; with a scaffold, around structure and scaffold, with room to pull blocks out.
-    ``feeds``: columns, or the ``--feed`` texts (`parse_feeds`)."""
-    from ..planning.plan import SCAFFOLD_MARGIN
+RepairOpt = Annotated[bool, typer.Option(
+    "--repair/--no-repair", help="If the plan is refused (a block the robot cannot set or carry there), plan "
+                                 "again with temporary blocks: stairs, then falsework (`planning.repair`). "
+                                 "Not with --scaffold and the options that imply it.")]
 
-    ground, margin = (structure, 1) if scaffold is None else (scaffold.with_structure(structure), SCAFFOLD_MARGIN)
-    if feeds and isinstance(feeds[0], str):
-        feeds = parse_feeds(feeds, ground, margin)
-    return Site.default(ground, robots, feeds=feeds, seed=seed, margin=margin)
+
+def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
+    """`planning.repair.site_for` with the ``--feed`` texts (`feed_parts`)."""
+    from ..planning.repair import site_for as site_around
+
+    return site_around(structure, robots, seed=seed, feeds=feed_parts(feeds), scaffold=scaffold)
 
 
 def check_feeding(feeding: str) -> str:
@@ -114,9 +116,9 @@ def check_feeding(feeding: str) -> str:
     return feeding
 
 
-def parse_feeds(texts, structure, margin: int = 1):
-    """``--feed`` values: ``X,Y`` columns and layout names (`site.FEED_LAYOUTS`, e.g. ``sides``), in order,
-    without repeats (`site.feed_columns`); None for none given (the site's default)."""
+def feed_parts(texts):
+    """``--feed`` values as `site.feed_columns` takes them: ``X,Y`` columns and layout names
+    (`site.FEED_LAYOUTS`, e.g. ``sides``), in order; None for none given (the site's default)."""
     if not texts:
         return None
     parts = []
@@ -124,7 +126,7 @@ def parse_feeds(texts, structure, margin: int = 1):
         if text not in FEED_LAYOUTS and "," not in text:
             raise InvalidInputError(f"--feed {text!r}: give X,Y (two integers) or a layout: {', '.join(FEED_LAYOUTS)}")
         parts.append(text if text in FEED_LAYOUTS else parse_column(text))
-    return list(feed_columns(parts, structure, margin))
+    return parts
 
 
 @app.command("check")

@@ -233,6 +233,18 @@ class TaskBuilder:
             target = (column[0], column[1], self.state.height(column)) if home is None else home[1]
             self.move_toward(r, target, "step-aside", avoid={column}, park=home is None)
 
+    def _taken_stance(self, robot: int, attach: Face, reasons: Counter) -> tuple[Face, Navigation | None] | None:
+        """When no free stance grips ``attach``: a stance another robot, holding nothing, stands
+        on that does (the only one beside a narrow pier, say); that robot steps off it first."""
+        for other, face in sorted(self.state.stance.items()):
+            if other == robot or other in self.holding or self.work.grip(face, attach, holding=True) is not None:
+                continue
+            if self._step_off(other, {face.cell[:2]}):
+                found = self._reach(robot, [face], attach, True, reasons)
+                if found is not None:
+                    return found
+        return None
+
     def _pick_stance(self, robot: int, cell: Cell, reasons: Counter) -> tuple[Face, Navigation | None] | None:
         return self._reach(robot, self._ranked(robot, cell), top_face(cell), False, reasons)
 
@@ -289,7 +301,7 @@ class TaskBuilder:
         if attach is None:
             raise RuntimeError(f"planner bug: block {block} at {cell} would be unsupported")
         reasons: Counter = Counter()
-        found = found or self._place_stance(robot, cell, attach, reasons)
+        found = found or self._place_stance(robot, cell, attach, reasons) or self._taken_stance(robot, attach, reasons)
         if found is None:
             raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry "
                                       f"it to no stance that grips it ({_reasons(reasons)})", [cell])

@@ -9,6 +9,10 @@ handle) cannot be built: its top blocks can never be carried there.
 Stairs fix the column tops: beside the lowest column that cannot be reached,
 a flight of columns two blocks wide runs straight out, each ``step`` blocks
 lower than the one before, until it meets a column a carrying robot reaches.
+A robot never stands on the column it sets a block on, so a column that is
+reached but has no other column to stand on near it (a 1 x 1 pillar or
+spire, which the robot's 3-cell reach cannot top from more than one block
+below) gets a *landing*: the flight's first two columns level with it.
 The bottom-up builder raises a flight with the structure, so at every layer
 its columns are either level with the layer being built or lower by at most
 ``step``: the same walk works all the way up (`min(h, z)` keeps every step at
@@ -38,9 +42,9 @@ _DIRS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 
 def stairs_for(structure: Structure, climb: int = 3, step: int = 3, reach: int = 2) -> set[Cell]:
     """Stairs (cells) after which every block of ``structure`` is served when its layer is built:
-    some column within ``reach`` columns (Chebyshev) of it stands at least at the layer's plane
-    and is reached by a robot carrying a block over the columns as they stand then (every column
-    cut at that layer), or a served block of the same layer is within ``reach`` (robots stand on
+    some other column within ``reach`` columns (Chebyshev) of it stands at least at the layer's
+    plane, or a column beside it (8-neighbours) at most one block lower, and is reached by a robot
+    carrying a block over the columns as they stand then (every column cut at that layer), or a served block of the same layer is within ``reach`` (robots stand on
     a layer's blocks to set the next ones, paper §IV-A). Flights start beside the column of the
     lowest block not served. Raises `InvalidInputError` for a ``step`` outside 1..``climb``, and
     `StairsError` when no straight flight serves a block."""
@@ -53,7 +57,8 @@ def stairs_for(structure: Structure, climb: int = 3, step: int = 3, reach: int =
         grid = window.tops(cells)
         near = window.reached(grid, climb)
         tops = {(int(i) + window.x0, int(j) + window.y0): int(grid[i, j]) for i, j in np.argwhere(grid)}
-        flight = next((f for c in stuck if (f := _cheapest_flight(c, tops, near, climb, step)) is not None), None)
+        flight = next((f for c in stuck if (f := _cheapest_flight(c, tops, near, climb, step, c in near)) is not None),
+                      None)
         if flight is None:
             raise StairsError(f"no straight flight of stairs serves column {list(stuck[0])} "
                               f"({tops[stuck[0]]} high)", stuck)
@@ -115,12 +120,15 @@ class _Window:
         for x, y, z in cells:
             grid[(*self._index(x, y), z)] = True
         tops = np.zeros(self.shape, dtype=np.int64)
+        around, beside = (np.ones((2 * r + 1, 2 * r + 1), dtype=bool) for r in (reach, 1))
+        around[reach, reach] = beside[1, 1] = False  # never the column itself: no robot stands where it sets
         for z in range(self.layers):
             layer = grid[:, :, z]
-            stand = self._reached(tops, climb) & (tops >= z)
-            served = layer & ndimage.maximum_filter(stand, size=2 * reach + 1, mode="constant")
+            reached = self._reached(tops, climb)
+            served = layer & (ndimage.maximum_filter(reached & (tops >= z), footprint=around, mode="constant")
+                              | ndimage.maximum_filter(reached & (tops >= z - 1), footprint=beside, mode="constant"))
             while True:                 # robots stand on the layer's blocks to set the next ones
-                more = layer & ndimage.maximum_filter(served, size=2 * reach + 1, mode="constant")
+                more = layer & ndimage.maximum_filter(served, footprint=around, mode="constant")
                 if (more == served).all():
                     break
                 served = more
@@ -132,29 +140,30 @@ class _Window:
         return []
 
 
-def _cheapest_flight(u: Column, tops: dict[Column, int], near: set[Column], climb: int, step: int
-                     ) -> set[Cell] | None:
+def _cheapest_flight(u: Column, tops: dict[Column, int], near: set[Column], climb: int, step: int,
+                     landing: bool = False) -> set[Cell] | None:
     """Two columns wide, straight out from ``u`` in one of four directions, each ``step`` lower,
-    ending on a column that is reached: the one with the fewest blocks, or None."""
+    ending on a column that is reached: the one with the fewest blocks, or None. ``landing``:
+    the first two columns are level with ``u`` (a stance beside it)."""
     best: set[Cell] | None = None
     for dx, dy in _DIRS:
         for side in (1, -1):
             px, py = (dy * side, dx * side)              # the second column of the flight
-            flight = _flight(u, (dx, dy), (px, py), tops, near, climb, step)
+            flight = _flight(u, (dx, dy), (px, py), tops, near, climb, step, landing)
             if flight is not None and (best is None or len(flight) < len(best)):
                 best = flight
     return best
 
 
-def _flight(u, d, p, tops, near, climb, step) -> set[Cell] | None:
+def _flight(u, d, p, tops, near, climb, step, landing=False) -> set[Cell] | None:
     out: set[Cell] = set()
     last, above = [u], tops[u]                      # the flight's last columns and their top
     flight = {u}
     for i in range(1, MAX_FLIGHT + 1):
-        if any(n not in flight and n in near and abs(tops.get(n, 0) - above) <= climb
-               for c in last for n in ((c[0] + dx, c[1] + dy) for dx, dy in _DIRS)):
+        if (i > 1 or not landing) and any(n not in flight and n in near and abs(tops.get(n, 0) - above) <= climb
+                                          for c in last for n in ((c[0] + dx, c[1] + dy) for dx, dy in _DIRS)):
             return out                              # a robot steps onto the flight from there
-        want = max(tops[u] - i * step, 0)
+        want = max(tops[u] - (i - landing) * step, 0)
         pair = [(u[0] + i * d[0], u[1] + i * d[1])]
         pair.append((pair[0][0] + p[0], pair[0][1] + p[1]))
         if any(tops.get(c, 0) > want for c in pair):

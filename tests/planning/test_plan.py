@@ -165,9 +165,11 @@ def test_builtin_plans_replay(name, feeding):
 
 # The paper's robot (B = C = 1.506 L, 3.0-cell reach) cannot set the third block of a 1x1 pillar
 # from the floor (3.16 L between the ankles), nor carry a block up a sheer wall 4 blocks high, nor
-# hold a block sideways far enough out to attach a roof or deck overhang: refused at plan time.
+# hold a block sideways far enough out to attach a roof or deck overhang: refused at plan time
+# (`planning.repair` then plans them with temporary blocks). The bridge's pier tops are set (the
+# robot standing on the only stance beside one steps off it): its deck over the span is refused.
 @pytest.mark.parametrize("name, cell", [("arch", [0, 0, 2]), ("tower", [1, 1, 4]), ("temple", [6, 3, 4]),
-                                        ("bridge", [9, 1, 2])])
+                                        ("bridge", [5, 1, 2])])
 def test_builtins_the_paper_robot_cannot_build_are_refused_at_plan_time(name, cell):
     with pytest.raises(InfeasiblePlanError, match=re.escape(f"at {cell}")) as info:
         plan_construction(structures.get(name), 3, claim="optimal", divisions="graph", name=name)

@@ -38,9 +38,12 @@ def test_plan_table_plot_and_save(tmp_path):
 
 
 def test_a_structure_the_robot_cannot_build_is_refused_at_plan_time_with_exit_1():
-    result = run("plan", "tower", "--robots", "2")
+    result = run("plan", "tower", "--robots", "2", "--no-repair")
     assert result.exit_code == 1 and len(result.stderr.strip().splitlines()) == 1
     assert "block 16 at [1, 1, 4]" in result.stderr or "at [0, 0, 4]" in result.stderr
+    repaired = run("plan", "tower", "--robots", "2")      # by default: planned again with stairs
+    assert repaired.exit_code == 0 and "repaired with stairs" in repaired.stdout
+    assert "block 16 at [1, 1, 4]" in repaired.stdout or "at [0, 0, 4]" in repaired.stdout
 
 
 def test_unachievable_structure_exits_1_naming_the_cells():

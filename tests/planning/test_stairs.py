@@ -47,17 +47,19 @@ def _reached(tops: dict, climb: int) -> set:
 
 
 def _unserved(cells, climb: int = 3, reach: int = 2) -> list:
-    """Cells with no stance within ``reach`` columns when their layer is built: a column a
-    carrying robot reaches that stands at least at the layer's plane, or a block of the same
-    layer that has one (robots stand on a layer's blocks to set the next ones)."""
+    """Cells with no stance within ``reach`` columns when their layer is built: another column a
+    carrying robot reaches that stands at least at the layer's plane (beside the cell: at most one
+    lower; the 3-cell reach sets a block 2 up from one column away), or a block of the same layer
+    that has one (robots stand on a layer's blocks to set the next ones). Never the cell's own
+    column: a robot does not stand where it sets a block."""
     bad = []
     for z in sorted({c[2] for c in cells}):
         tops = _tops(cells, below=z)
         near = _reached(tops, climb)
         layer = {c for c in cells if c[2] == z}
         served = {(x, y, k) for x, y, k in layer
-                  if any((x + dx, y + dy) in near and tops.get((x + dx, y + dy), 0) >= z
-                         for dx in range(-reach, reach + 1) for dy in range(-reach, reach + 1))}
+                  if any((x + dx, y + dy) in near and tops.get((x + dx, y + dy), 0) >= z - (max(abs(dx), abs(dy)) == 1)
+                         for dx in range(-reach, reach + 1) for dy in range(-reach, reach + 1) if (dx, dy) != (0, 0))}
         todo = list(served)             # a robot on a block of the layer sets those within reach
         while todo:
             x, y, _ = todo.pop()
@@ -86,15 +88,32 @@ def test_a_tower_too_tall_to_carry_up_gets_a_two_wide_flight():
     assert len(stairs) == 14
 
 
+def test_a_pillar_gets_a_landing_level_with_it():
+    """A 1 x 1 pillar 4 high: the floor beside it is reached, but from the floor the robot's
+    3-cell reach does not top its third block, and it never stands on the pillar itself. Two
+    columns beside it, rising with it, make the stance."""
+    pillar = tall_tower(1, 4)
+    assert _unserved(set(pillar.cells)) == [(0, 0, 2), (0, 0, 3)]
+    stairs = stairs_for(pillar, climb=3, step=3)
+    assert not _unserved(set(pillar.cells) | stairs)
+    tops = _tops(stairs)
+    landing = sorted(tops, key=lambda c: -tops[c])[:2]
+    assert [tops[c] for c in landing] == [4, 4]        # level with the pillar: it rises with it
+    (a, b) = landing
+    assert max(abs(a[0]), abs(a[1])) == max(abs(b[0]), abs(b[1])) == 1     # beside the pillar,
+    assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1                          # side by side
+    assert len(stairs) <= 2 * 4 + 2                    # the landing and one step up to it (4 > climb 3)
+
+
 @settings(max_examples=40, deadline=None)
-@given(st.integers(2, 3), st.integers(1, 13), st.sampled_from([1, 2, 3]))
+@given(st.integers(1, 3), st.integers(1, 13), st.sampled_from([1, 2, 3]))
 def test_after_stairs_every_layer_is_served(side, height, step):
     tower = tall_tower(side, height)
     stairs = stairs_for(tower, climb=3, step=step)
     every = set(tower.cells) | stairs
     assert not _unserved(every)
     assert is_achievable(Structure.from_cells(every))
-    if height <= 3 + 1:
+    if height <= 3 + 1 and side > 1:
         assert not stairs                           # carried up (3) or set from the floor beside it
     tops = _tops(stairs)
     for (x, y), h in tops.items():                  # a flight's columns stand on the floor, solid

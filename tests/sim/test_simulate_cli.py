@@ -53,7 +53,8 @@ def test_replay_re_checks_a_run_from_its_log_and_names_the_first_violation(tmp_p
 
 
 def test_a_plan_the_robot_cannot_do_exits_1_before_simulating():
-    r = runner.invoke(app, ["simulate", "arch", "--robots", "1"])
+    r = runner.invoke(app, ["simulate", "arch", "--robots", "1", "--no-repair"])
     assert r.exit_code == 1 and "block 4 at [0, 0, 2]" in r.stderr and "out_of_reach" in r.stderr
+    assert "blocks" not in r.stdout                       # refused before anything was simulated
     r = runner.invoke(app, ["simulate", "arch", "--robots", "1", "--links", "smac-code", "--json"])
     assert r.exit_code == 0 and json.loads(r.stdout)["blocks_placed"] == 11

@@ -1,0 +1,97 @@
+"""`plan_repaired`: a refused plan is planned again with temporary blocks, cheapest rung first.
+
+Oracles: the event log's replay (`sim.replay`, which shares no executor state) for the runs,
+the log alone for the final structure, and the bottom-up rule's own refusal for what the
+ladder starts from.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from smac_opt import structures
+from smac_opt.errors import InfeasiblePlanError, UnachievableStructureError
+from smac_opt.lattice import Structure
+from smac_opt.planning import plan_construction
+from smac_opt.planning.repair import RUNGS, plan_repaired
+from smac_opt.sim import replay, simulate
+
+
+def _final_cells(events) -> set:
+    cells: set = set()
+    for e in events:
+        if e["event"] == "placed":
+            cells.add(tuple(e["cell"]))
+        elif e["event"] == "removed":
+            cells.discard(tuple(e["cell"]))
+    return cells
+
+
+@pytest.fixture(scope="module")
+def arch():
+    return structures.arch(), plan_repaired(structures.arch(), 2, name="arch", divisions="graph")
+
+
+def test_a_structure_the_robot_builds_is_planned_as_before():
+    s = structures.get("stairs")
+    repaired = plan_repaired(s, 2, name="stairs", divisions="graph")
+    assert repaired.rung == "none" and repaired.scaffold is None and len(repaired.attempts) == 1
+    plain = plan_construction(s, 2, name="stairs", divisions="graph")
+    assert [t.to_dict() for t in repaired.plan.tasks()] == [t.to_dict() for t in plain.tasks()]
+
+
+def test_the_arch_is_refused_plain_and_built_with_landings_beside_its_pillars(arch):
+    s, repaired = arch
+    with pytest.raises(InfeasiblePlanError, match=r"at \[0, 0, 2\]"):  # the third block of a 1x1 pillar
+        plan_construction(s, 2, name="arch", divisions="graph")
+    assert [a.rung for a in repaired.attempts] == ["none", "stairs"]
+    assert "[0, 0, 2]" in repaired.attempts[0].refused and repaired.attempts[1].refused is None
+    pillars = {(x, y) for x, y, z in s.cells if z < 3}
+    columns = {c[:2] for c in repaired.scaffold.cells}
+    assert columns and all(any(max(abs(c[0] - p[0]), abs(c[1] - p[1])) == 1 for p in pillars) for c in columns)
+    result = simulate(repaired.plan)
+    assert result.success, result.failure
+    report = replay(result.events)
+    assert report.ok, report.first()
+    assert _final_cells(result.events) == set(s.cells)              # the stairs came out again
+    assert result.scaffold_placed == result.scaffold_removed == len(repaired.scaffold.cells)
+
+
+def test_a_lid_over_a_closed_cavity_is_refused_on_every_rung_with_each_reason():
+    """A closed 5 x 5 x 5 box: the lid's middle can only be set sideways (out of the paper robot's
+    reach), and falsework under it could never come out of the cavity."""
+    box = Structure.from_cells([(x, y, z) for x in range(5) for y in range(5) for z in range(5)
+                                if x in (0, 4) or y in (0, 4) or z in (0, 4)])
+    with pytest.raises(InfeasiblePlanError) as info:
+        plan_repaired(box, 2, name="box", divisions="graph")
+    text = str(info.value)
+    assert text.index("also refused with") > 0
+    for rung in RUNGS[1:]:
+        assert f"{rung}: " in text
+    assert info.value.cells and all(c[2] == 4 for c in info.value.cells)
+
+
+def test_what_the_bottom_up_rule_refuses_is_not_repaired():
+    """Its scaffold is the user's choice (`plan_scaffold`, --scaffold): refused as before."""
+    with pytest.raises(UnachievableStructureError, match=r"\[3, 0, 1\]"):
+        plan_repaired(structures.get("upside-down-l"), 2, name="upside-down-l")
+
+
+def test_the_cli_repairs_by_default_and_says_so(tmp_path):
+    from typer.testing import CliRunner
+
+    from smac_opt.cli import app
+
+    runner = CliRunner()
+    done = runner.invoke(app, ["simulate", "arch", "--robots", "2", "--json"])
+    assert done.exit_code == 0, done.output
+    summary = json.loads(done.stdout)
+    assert summary["repair"]["rung"] == "stairs"
+    assert summary["repair"]["attempts"][0]["rung"] == "none" and "[0, 0, 2]" in summary["repair"]["attempts"][0]["refused"]
+    assert summary["replay"]["ok"] and summary["scaffold"]["cells"]
+    refused = runner.invoke(app, ["simulate", "arch", "--robots", "2", "--no-repair"])
+    assert refused.exit_code == 1 and "[0, 0, 2]" in refused.output
+    planned = runner.invoke(app, ["plan", "arch", "--robots", "2"])
+    assert planned.exit_code == 0 and "repaired with stairs" in planned.output
