@@ -18,8 +18,8 @@ from .output import (
     seed_option,
 )
 from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
-                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, scaffold_for, site_for,
-                        structure_name)
+                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, repair_line, scaffold_for,
+                        site_for, structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -99,8 +99,6 @@ def plan(
         return
     _print_summary(result)
     if repaired is not None and repaired.rung != "none":
-        from .simulate import repair_line
-
         console.print(repair_line(repaired))
     for path in (save, plot, html):
         if path is not None:

@@ -22,8 +22,8 @@ from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
 from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
-                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, scaffold_for, site_for,
-                        structure_name)
+                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, repair_line, scaffold_for,
+                        site_for, structure_name)
 
 MAX_ROBOTS = 256
 RUN_FILES = ("summary.json", "events.jsonl", "run.png", "run.html")
@@ -78,8 +78,7 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
         if repair and scaffold is None:
             repaired = plan_repaired(structure, robots, feeds=feed_parts(feeds), seed=seed, geometry=geometry,
                                      name=name, claim=claim, feeding=feeding)
-            plan = repaired.plan
-            fault_spec.check(structure, robots, floor=plan.site.floor.columns())
+            plan = repaired.plan          # its floor holds the plain site's: the faults were checked on that
         else:
             plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold,
                                      feeding=feeding, name=name)
@@ -88,12 +87,6 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
         result = simulate(plan, geometry, config=config, faults=fault_spec,
                           progress=lambda placed, required: bar.update(task, completed=placed, total=required))
     return plan, result, repaired
-
-
-def repair_line(repaired) -> str:
-    """One line: which temporary blocks the plan needed, and why the plain plan was refused."""
-    return (f"repaired with {repaired.rung} ({len(repaired.scaffold.cells)} temporary blocks); without them: "
-            f"{repaired.attempts[0].refused}")
 
 
 def robots_table(result) -> Table:

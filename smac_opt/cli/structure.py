@@ -101,6 +101,12 @@ RepairOpt = Annotated[bool, typer.Option(
                                  "Not with --scaffold and the options that imply it.")]
 
 
+def repair_line(repaired) -> str:
+    """One line: the temporary blocks a repaired plan needed, and why the plain plan was refused."""
+    return (f"repaired with {repaired.rung} ({len(repaired.scaffold.cells)} temporary blocks); without them: "
+            f"{repaired.attempts[0].refused}")
+
+
 def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
     """`planning.repair.site_for` with the ``--feed`` texts (`feed_parts`)."""
     from ..planning.repair import site_for as site_around

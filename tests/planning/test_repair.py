@@ -18,15 +18,7 @@ from smac_opt.planning import plan_construction
 from smac_opt.planning.repair import RUNGS, plan_repaired
 from smac_opt.sim import replay, simulate
 
-
-def _final_cells(events) -> set:
-    cells: set = set()
-    for e in events:
-        if e["event"] == "placed":
-            cells.add(tuple(e["cell"]))
-        elif e["event"] == "removed":
-            cells.discard(tuple(e["cell"]))
-    return cells
+from sim.eventlog import final_cells
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +47,7 @@ def test_the_arch_is_refused_plain_and_built_with_landings_beside_its_pillars(ar
     assert result.success, result.failure
     report = replay(result.events)
     assert report.ok, report.first()
-    assert _final_cells(result.events) == set(s.cells)              # the stairs came out again
+    assert final_cells(result.events) == set(s.cells)              # the stairs came out again
     assert result.scaffold_placed == result.scaffold_removed == len(repaired.scaffold.cells)
 
 

@@ -26,6 +26,17 @@ def face_cell(face: str) -> tuple[int, int, int]:
     return int(x), int(y), int(z)
 
 
+def final_cells(events) -> set[tuple[int, int, int]]:
+    """Cells holding a placed block at the end of the log (placements minus removals)."""
+    cells: set = set()
+    for e in events:
+        if e["event"] == "placed":
+            cells.add(tuple(e["cell"]))
+        elif e["event"] == "removed":
+            cells.discard(tuple(e["cell"]))
+    return cells
+
+
 def action_seconds(events, robot: int) -> float:
     """Seconds ``robot`` spent in logged actions (steps, failed steps, lifts, picks, placements ...)."""
     return sum(e["t"] - e["start"] for e in events if e["robot"] == robot and e["event"] in ACTIONS)

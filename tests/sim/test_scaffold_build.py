@@ -19,6 +19,8 @@ from smac_opt.planning.plan import ConstructionPlan, plan_construction
 from smac_opt.planning.scaffold import plan_scaffold
 from smac_opt.sim import replay, simulate
 
+from sim.eventlog import final_cells
+
 # A column, an arm on top, and a cell hanging under the arm's end: the upside-down L.
 UPSIDE_DOWN_L = [(0, 0, 0), (0, 0, 1), (0, 0, 2), (1, 0, 2), (2, 0, 2), (2, 0, 1)]
 # The same two blocks wide, on a 2 x 2 tower, the hanging cells two columns out.
@@ -28,17 +30,6 @@ WIDE_L = ([(x, y, z) for x in range(2) for y in range(2) for z in range(3)]
 HANGING_DECK = ([(x, y, z) for x in (0, 1, 6, 7) for y in range(2) for z in range(4)]
                 + [(x, y, 3) for x in range(2, 6) for y in range(2)]
                 + [(x, y, z) for x in (3, 4) for y in range(2) for z in (1, 2)])
-
-
-def _final_cells(events: list[dict]) -> set[tuple[int, int, int]]:
-    """Cells holding a placed block at the end, from the log alone."""
-    cells: set = set()
-    for e in events:
-        if e["event"] == "placed":
-            cells.add(tuple(e["cell"]))
-        elif e["event"] == "removed":
-            cells.discard(tuple(e["cell"]))
-    return cells
 
 
 def _grounded(cells: set) -> bool:
@@ -90,7 +81,7 @@ def test_the_build_ends_as_the_blueprint_with_no_scaffold_left(run):
     structure, scaffold, plan, result = run
     assert len(scaffold.cells) >= 1 and not scaffold.props
     assert result.success, result.failure
-    assert _final_cells(list(result.events)) == set(structure.cells)
+    assert final_cells(list(result.events)) == set(structure.cells)
     assert result.scaffold_placed == result.scaffold_removed == len(scaffold.cells)
     assert plan.blocks == len(structure) + len(scaffold.cells)
 
@@ -244,7 +235,7 @@ def test_stairs_let_four_robots_build_the_tower_they_could_not():
     result = simulate(plan_construction(tower, 4, scaffold=scaffold, name="tower"))
     assert result.success, result.failure
     assert result.scaffold_placed == result.scaffold_removed == 14
-    assert _final_cells(list(result.events)) == set(tower.cells)
+    assert final_cells(list(result.events)) == set(tower.cells)
     report = replay(result.events)
     assert report.ok, report.violations
 
@@ -266,7 +257,7 @@ def test_falsework_lets_the_papers_robot_build_the_arch():
     result = simulate(plan_construction(arch, 2, scaffold=scaffold, name="arch"))
     assert result.success, result.failure
     assert result.scaffold_placed == result.scaffold_removed == 9
-    assert _final_cells(list(result.events)) == set(arch.cells)
+    assert final_cells(list(result.events)) == set(arch.cells)
     assert replay(result.events).ok
 
 
