@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..design.geometry import InchwormGeometry
-from ..errors import InfeasiblePlanError
+from ..errors import InfeasiblePlanError, InvalidInputError
 from ..lattice import Structure
 from ..site import Column, Site, feed_columns
 from .plan import SCAFFOLD_MARGIN, ConstructionPlan, plan_construction
@@ -111,6 +111,11 @@ def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str 
             continue
         except (ScaffoldError, StairsError) as exc:      # no such scaffold (a closed cavity, a flight that
             attempts.append(Attempt(rung, str(exc)))     # runs into a taller part)
+            continue
+        except InvalidInputError as exc:                 # the plain site was fine: its blocks cover a feed
+            if rung == "none":
+                raise
+            attempts.append(Attempt(rung, f"its temporary blocks do not fit the site: {exc}"))
             continue
         return Repaired(plan, scaffold, (*attempts, Attempt(rung)))
     others = "; ".join(f"{a.rung}: {a.refused}" for a in attempts[1:])

@@ -17,6 +17,7 @@ from smac_opt.lattice import Structure
 from smac_opt.planning import plan_construction
 from smac_opt.planning.repair import RUNGS, plan_repaired
 from smac_opt.sim import replay, simulate
+from smac_opt.site import Site
 
 from sim.eventlog import final_cells
 
@@ -63,6 +64,17 @@ def test_a_lid_over_a_closed_cavity_is_refused_on_every_rung_with_each_reason():
     for rung in RUNGS[1:]:
         assert f"{rung}: " in text
     assert info.value.cells and all(c[2] == 4 for c in info.value.cells)
+
+
+def test_a_feed_the_stairs_would_cover_refuses_that_rung_not_the_input():
+    """tower with its feed where the stairs go: the plain site is good input, so the stairs rung is
+    refused with the reason (and the ladder goes on), not the command."""
+    tower = structures.get("tower")
+    stairs = {c[:2] for c in plan_repaired(tower, 2, name="tower", divisions="graph").scaffold.cells}
+    floor = Site.default(tower, 2).floor                      # the plain site's
+    feed = next(c for c in sorted(stairs) if c in floor)
+    with pytest.raises(InfeasiblePlanError, match=r"stairs: its temporary blocks do not fit the site: feed"):
+        plan_repaired(tower, 2, feeds=[feed], name="tower", divisions="graph")
 
 
 def test_what_the_bottom_up_rule_refuses_is_not_repaired():
