@@ -98,7 +98,7 @@ def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str 
         try:
             scaffold = rung_scaffold(structure, rung, geometry=geometry, time_limit=time_limit, name=name)
             cells = () if scaffold is None else scaffold.cells
-            if cells in tried:                           # no blocks to add, or the last rung's again
+            if cells in tried:                           # no blocks to add, or an earlier rung's again
                 attempts.append(Attempt(rung, "the same temporary blocks as a rung before"))
                 continue
             tried.add(cells)
@@ -108,16 +108,13 @@ def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str 
         except InfeasiblePlanError as exc:
             first = first or exc
             attempts.append(Attempt(rung, str(exc)))
-            continue
         except (ScaffoldError, StairsError) as exc:      # no such scaffold (a closed cavity, a flight that
             attempts.append(Attempt(rung, str(exc)))     # runs into a taller part)
-            continue
         except InvalidInputError as exc:                 # the plain site was fine: its blocks cover a feed
             if rung == "none":
                 raise
             attempts.append(Attempt(rung, f"its temporary blocks do not fit the site: {exc}"))
-            continue
-        return Repaired(plan, scaffold, (*attempts, Attempt(rung)))
-    others = "; ".join(f"{a.rung}: {a.refused}" for a in attempts[1:])
-    raise InfeasiblePlanError(f"{attempts[0].refused} (also refused with {others})",
-                              first.cells if first is not None else ())
+        else:
+            return Repaired(plan, scaffold, (*attempts, Attempt(rung)))
+    others = "; ".join(f"{a.rung}: {a.refused}" for a in attempts[1:])   # the plain plan was refused: first
+    raise InfeasiblePlanError(f"{first} (also refused with {others})", first.cells)
