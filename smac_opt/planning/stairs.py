@@ -12,7 +12,7 @@ lower than the one before, until it meets a column a carrying robot reaches.
 A robot never stands on the column it sets a block on, so a column that is
 reached but has no other column to stand on near it (a 1 x 1 pillar or
 spire, which the robot's 3-cell reach cannot top from more than one block
-below) gets a *landing*: the flight's first two columns level with it.
+below) gets a *landing*: the flight's first two columns as high as it, rising with it.
 The bottom-up builder raises a flight with the structure, so at every layer
 its columns are either level with the layer being built or lower by at most
 ``step``: the same walk works all the way up (`min(h, z)` keeps every step at
@@ -43,9 +43,10 @@ _DIRS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 def stairs_for(structure: Structure, climb: int = 3, step: int = 3, reach: int = 2) -> set[Cell]:
     """Stairs (cells) after which every block of ``structure`` is served when its layer is built:
     some other column within ``reach`` columns (Chebyshev) of it stands at least at the layer's
-    plane, or a column beside it (8-neighbours) at most one block lower, and is reached by a robot
-    carrying a block over the columns as they stand then (every column cut at that layer), or a served block of the same layer is within ``reach`` (robots stand on
-    a layer's blocks to set the next ones, paper §IV-A). Flights start beside the column of the
+    plane, or a column beside it (8-neighbours) at most one block lower, and is reached by a
+    robot carrying a block over the columns as they stand then (every column cut at that layer),
+    or a served block of the same layer is within ``reach`` (robots stand on a layer's blocks to
+    set the next ones, paper §IV-A). Flights start beside the column of the
     lowest block not served. Raises `InvalidInputError` for a ``step`` outside 1..``climb``, and
     `StairsError` when no straight flight serves a block."""
     if not 1 <= step <= climb:

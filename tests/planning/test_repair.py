@@ -92,8 +92,8 @@ def test_the_cli_repairs_by_default_and_says_so(tmp_path):
     done = runner.invoke(app, ["simulate", "arch", "--robots", "2", "--json"])
     assert done.exit_code == 0, done.output
     summary = json.loads(done.stdout)
-    assert summary["repair"]["rung"] == "stairs"
-    assert summary["repair"]["attempts"][0]["rung"] == "none" and "[0, 0, 2]" in summary["repair"]["attempts"][0]["refused"]
+    plain = summary["repair"]["attempts"][0]
+    assert summary["repair"]["rung"] == "stairs" and plain["rung"] == "none" and "[0, 0, 2]" in plain["refused"]
     assert summary["replay"]["ok"] and summary["scaffold"]["cells"]
     refused = runner.invoke(app, ["simulate", "arch", "--robots", "2", "--no-repair"])
     assert refused.exit_code == 1 and "[0, 0, 2]" in refused.output
