@@ -119,25 +119,28 @@ class Scene:
     def block_positions_at(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """(centres (B, 3) in L, state (B,)) at ``time``; carried blocks hang under their foot's sole."""
         state, cell, carrier = self.states_at(time)
+        return self._centres(time, cell, carrier), state
+
+    def _centres(self, time: float, cell: np.ndarray, carrier: np.ndarray) -> np.ndarray:
         centre = cell.astype(float) + 0.5
         for i in np.flatnonzero(carrier >= 0):
             rid, foot = divmod(int(carrier[i]), 2)
-            track = self.robots[rid]
-            pts, axes = track.at(time)
+            pts, axes = self.robots[rid].at(time)
             sole = pts[0] if foot == 0 else pts[POINTS - 1]
             centre[i] = sole - 0.5 * axes[foot, 1]
-        return centre, state
+        return centre
 
     def drawn_at(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(centres (B, 3) in L, state (B,), drawn (B,) bool) at ``time``: `block_positions_at`, with a
         block lying in a cell that a carried block still overlaps (the next block fed into a feed cell
         the carrier has not yet lifted out of, a block lying where a deadlocked carrier holds one)
         not drawn, so that no two boxes share a cell. The viewer applies the same rule."""
-        centre, state = self.block_positions_at(time)
+        state, cell, carrier = self.states_at(time)
+        centre = self._centres(time, cell, carrier)
         drawn = state != GONE
-        carried = np.flatnonzero(drawn & (self.states_at(time)[2] >= 0))
+        carried = np.flatnonzero(drawn & (carrier >= 0))
         if len(carried):
-            resting = np.flatnonzero(drawn & (self.states_at(time)[2] < 0))
+            resting = np.flatnonzero(drawn & (carrier < 0))
             for i in carried:
                 near = np.abs(centre[resting] - centre[i]).max(axis=1) < OVERLAP
                 drawn[resting[near]] = False

@@ -130,7 +130,6 @@ def scene_payload(scene: Scene) -> dict:
     out = {
         "title": scene.title, "kind": scene.kind, "t_end": float(scene.t_end), "time_label": scene.time_label,
         "palette": [list(p) for p in scene.palette], "floor": None if scene.floor is None else list(scene.floor),
-        "used": sorted({0, *(int(v) for v in np.unique(c["state"]))}),
         "feeds": [list(f) for f in scene.feeds], "bounds": [lo.tolist(), hi.tolist()],
         "frame": [flo.tolist(), fhi.tolist()], "overlap": OVERLAP,
         "legend": [[name, col, list(codes)] for name, col, codes in entries], "note": note,
