@@ -11,15 +11,15 @@ from rich.table import Table
 from ..errors import InvalidInputError
 from ..formats import atomic_write, load_structure
 from ..planning.claims import CLAIM_RULES
-from ..planning.plan import METHODS, plan_construction
+from ..planning.plan import METHODS
 from . import app
 from .output import (
     MAX_ROBOTS, check_count, check_distinct, check_figure_path, check_file_path, check_number, console, emit_json,
     seed_option,
 )
 from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
-                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, repair_line, scaffold_for,
-                        site_for, structure_name)
+                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, plan_for, repair_line, scaffold_for,
+                        structure_name)
 
 MAX_TIME_LIMIT_S = 86_400.0
 """A day per division MILP; anything longer is a typo."""
@@ -71,17 +71,8 @@ def plan(
     name = structure_name(structure)
     temporary = scaffold_for(s, name, scaffold=scaffold, method=scaffold_method, props=props, stairs=stairs,
                              time_limit=time_limit)
-    repaired = None
-    if repair and temporary is None:
-        from ..planning.repair import plan_repaired
-
-        repaired = plan_repaired(s, robots, feeds=feed_parts(feed), seed=seed, name=name, time_limit=time_limit,
-                                 claim=claim, divisions=divisions, feeding=feeding)
-        result = repaired.plan
-    else:
-        site = site_for(s, robots, feeds=feed, seed=seed, scaffold=temporary)
-        result = plan_construction(s, site=site, claim=claim, divisions=divisions, time_limit=time_limit,
-                                   name=name, scaffold=temporary, feeding=feeding)
+    result, repaired = plan_for(s, robots, seed=seed, feeds=feed, scaffold=temporary, repair=repair, name=name,
+                                claim=claim, divisions=divisions, time_limit=time_limit, feeding=feeding)
     if save is not None:
         with atomic_write(save) as fh:
             fh.write(result.to_json())

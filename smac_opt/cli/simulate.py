@@ -22,7 +22,7 @@ from ..units import parse_quantity
 from . import app
 from .output import check_count, check_folder_path, check_number, console, emit_json, seed_option
 from .structure import (FeedingOpt, FeedOpt, PitchOpt, PropsOpt, ScaffoldMethodOpt, ScaffoldOpt, StairsOpt,
-                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, feed_parts, repair_line, scaffold_for,
+                        RepairOpt, StructureArg, UpAxisOpt, check_feeding, plan_for, repair_line, scaffold_for,
                         site_for, structure_name)
 
 MAX_ROBOTS = 256
@@ -56,12 +56,8 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
     (plan, result, repaired). Every option is checked before the plan is made. Shared by
     `smac simulate` and `smac demo`. ``scaffold``: a `planning.scaffold.Scaffold` to build with
     and take out; ``feeds``: the ``--feed`` texts (`structure.feed_parts`), None for the default;
-    ``feeding``: brigade or lean (`planning.plan.FEEDING`); ``repair`` (without ``scaffold``):
-    a refused plan is planned again with temporary blocks (`planning.repair.plan_repaired`,
-    returned as ``repaired``, else None)."""
-    from ..planning import plan_construction
+    ``feeding``: brigade or lean (`planning.plan.FEEDING`); ``repair``: as in `structure.plan_for`."""
     from ..planning.claims import CLAIM_RULES
-    from ..planning.repair import plan_repaired
     from ..sim import Faults, SimConfig, simulate
 
     geometry = geometry_named(links)
@@ -74,14 +70,9 @@ def run_simulation(structure, robots: int, *, seed: int, claim: str, timing: str
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True, disable=not show_progress) as bar:
         bar.add_task("planning (every grip and walk checked)", total=None)
-        repaired = None
-        if repair and scaffold is None:
-            repaired = plan_repaired(structure, robots, feeds=feed_parts(feeds), seed=seed, geometry=geometry,
-                                     name=name, claim=claim, feeding=feeding)
-            plan = repaired.plan          # its floor holds the plain site's: the faults were checked on that
-        else:
-            plan = plan_construction(structure, site=site, claim=claim, geometry=geometry, scaffold=scaffold,
-                                     feeding=feeding, name=name)
+        # a repaired site's floor holds the plain site's: the faults were checked on that
+        plan, repaired = plan_for(structure, robots, seed=seed, feeds=feeds, scaffold=scaffold, repair=repair,
+                                  name=name, claim=claim, geometry=geometry, feeding=feeding)
         bar.update(bar.task_ids[0], visible=False)
         task = bar.add_task("placing blocks", total=plan.blocks)
         result = simulate(plan, geometry, config=config, faults=fault_spec,

@@ -114,6 +114,21 @@ def site_for(structure, robots: int, *, seed: int, feeds=None, scaffold=None):
     return site_around(structure, robots, seed=seed, feeds=feed_parts(feeds), scaffold=scaffold)
 
 
+def plan_for(structure, robots: int, *, seed: int, feeds, scaffold, repair: bool, name: str, **options):
+    """The plan `smac plan` and `smac simulate` make: (plan, repaired). With ``scaffold`` as given;
+    without one and with ``repair``, repaired if refused (`planning.repair.plan_repaired`, returned
+    as ``repaired``, else None). ``feeds``: the ``--feed`` texts; ``options`` go to the planner."""
+    if repair and scaffold is None:
+        from ..planning.repair import plan_repaired
+
+        repaired = plan_repaired(structure, robots, feeds=feed_parts(feeds), seed=seed, name=name, **options)
+        return repaired.plan, repaired
+    from ..planning import plan_construction
+
+    site = site_for(structure, robots, seed=seed, feeds=feeds, scaffold=scaffold)
+    return plan_construction(structure, site=site, name=name, scaffold=scaffold, **options), None
+
+
 def check_feeding(feeding: str) -> str:
     from ..planning.plan import FEEDING
 
