@@ -97,7 +97,7 @@ def scaffold_for(s: Structure, name: str, *, scaffold: bool, method: str | None,
 
 RepairOpt = Annotated[bool, typer.Option(
     "--repair/--no-repair", help="If the plan is refused (a block the robot cannot set or carry there), plan "
-                                 "again with temporary blocks: stairs, then falsework (`planning.repair`). "
+                                 "again with temporary blocks: stairs, gentle stairs, then falsework (`planning.repair`). "
                                  "Not with --scaffold and the options that imply it.")]
 
 

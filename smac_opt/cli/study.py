@@ -18,7 +18,7 @@ from ..errors import InvalidInputError
 from ..formats import load_structure
 from . import _SmacGroup, app
 from .output import MAX_ROBOTS, check_count, check_folder_path, check_seed, console, emit_json, seed_option
-from .structure import FeedingOpt, PitchOpt, UpAxisOpt, check_feeding, structure_name
+from .structure import FeedingOpt, PitchOpt, RepairOpt, UpAxisOpt, check_feeding, structure_name
 
 study = typer.Typer(cls=_SmacGroup, help="Studies over many runs (paper §V).", no_args_is_help=True)
 app.add_typer(study, name="study")
@@ -80,6 +80,7 @@ def scalability_cmd(
     seed: Annotated[int, seed_option("First seed (robot starts and the run's draws).")] = 0,
     claim: Annotated[str, typer.Option("--claim", help="auction (paper) or optimal.")] = "auction",
     feeding: FeedingOpt = "brigade",
+    repair: RepairOpt = True,
     timing: Annotated[str, typer.Option(
         "--timing", help="paper: 40 s per step; ompl: planned motions + 20 s engage + 10 s disengage.")] = "paper",
     margin: Annotated[int, typer.Option(
@@ -147,7 +148,7 @@ def scalability_cmd(
 
     t0 = time.perf_counter()
     grid_args = {"robots": counts, "feeds": configs or ("corner",), "seeds": seeds, "claim": claim,
-                 "feeding": check_feeding(feeding), "config": config, "margin": margin}
+                 "feeding": check_feeding(feeding), "config": config, "margin": margin, "repair": repair}
     check_sites(grid(named, **grid_args))   # every site bad input: exit 2, nothing run or written
     kwargs = {**grid_args, "out": out, "client": scheduler, "workers": workers,
               "connect_timeout": connect_timeout, "fresh": fresh}

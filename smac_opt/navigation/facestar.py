@@ -51,6 +51,8 @@ FIELD_AFTER = 200
 """Expansions after which Face* starts over with the distance-field heuristic (`FaceIndex.distances_to`):
 far fewer expansions on long walks around or over the structure, for one reverse Dijkstra over
 the relaxed step graph (tens of ms at 10^4 blocks), which short searches never pay."""
+REFUSED_KEPT = 4096
+"""Failed searches remembered per graph (`FaceStar.path`), at most."""
 
 
 def face_distance(a: Face, b: Face) -> float:
@@ -103,11 +105,13 @@ class FaceStar:
         self.cost = cost
         self.checker = StepChecker(self.graph, self.geometry, standoff=standoff, margin=margin)
         self._pad = max_step_offset(self.geometry)
+        self._refused: dict[tuple, NoPathError] = {}     # searches that failed on this graph (`path`)
 
     def update(self, graph: FaceGraph) -> None:
         """Search ``graph`` from now on (the structure changed), keeping the caches."""
         self.graph = graph
         self.checker.update(graph)
+        self._refused.clear()
 
     def path(self, start: Face, goal: Face, *, start_foot: Foot = Foot.ONE, carrying_foot: Foot | None = None,
              occupied: Iterable[Face] = (), max_expansions: int = 20_000, weight: float = 1.0,
@@ -120,14 +124,29 @@ class FaceStar:
         on ``goal`` (the block foot free to place), and ``goal_foot`` asks for that foot in any
         walk. Faces in ``occupied`` (other robots) are never stepped on. ``weight`` > 1 inflates the heuristic (weighted A*): far fewer
         expansions on long climbs, a cost at most ``weight`` times the optimum. Raises
-        `NoPathError` with the reason.
+        `NoPathError` with the reason. A search is deterministic, so one that failed is not run
+        again on the same graph with the same arguments: the planner asks again (another robot's
+        turn, a second try after robots make way), and an exhaustive failure takes a second.
         """
+        key = (start, goal, start_foot, carrying_foot, frozenset(occupied), max_expansions, weight, start_source,
+               goal_foot)
+        if key in self._refused:
+            raise NoPathError(str(self._refused[key]))
+        try:
+            return self._search(*key)
+        except NoPathError as exc:
+            if len(self._refused) >= REFUSED_KEPT:
+                self._refused.clear()
+            self._refused[key] = exc
+            raise
+
+    def _search(self, start: Face, goal: Face, start_foot: Foot, carrying_foot: Foot | None, blocked: frozenset,
+                max_expansions: int, weight: float, start_source: Face | None, goal_foot: Foot | None) -> FacePath:
         if not (weight >= 1.0 and math.isfinite(weight)):
             raise InvalidInputError(f"weight must be a finite number >= 1 (1: optimal paths), got {weight!r}")
         g = self.graph
         g.require(start, "start")
         g.require(goal, "goal")
-        blocked = frozenset(occupied)
         if goal in blocked:
             raise NoPathError(f"goal {goal} is occupied by another robot")
         t0 = time.perf_counter()

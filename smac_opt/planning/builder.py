@@ -116,7 +116,7 @@ class TaskBuilder:
             free = self.work.walk(here, stance, start_foot=foot, carry_foot=carry)
         except NoPathError:
             return why
-        route = {col for s in free.path.steps for col in _spanned(s.anchor.cell, s.target.cell)}
+        route = {col for s in free.path.steps for col in spanned(s.anchor.cell, s.target.cell)}
         in_way = [r for r, f in others.items() if f.cell[:2] in route]
         if not in_way or any(r in self.holding for r in in_way) \
                 or not all(self._step_off(r, route) for r in in_way):
@@ -233,14 +233,20 @@ class TaskBuilder:
             target = (column[0], column[1], self.state.height(column)) if home is None else home[1]
             self.move_toward(r, target, "step-aside", avoid={column}, park=home is None)
 
-    def _taken_stance(self, robot: int, attach: Face, reasons: Counter) -> tuple[Face, Navigation | None] | None:
-        """When no free stance grips ``attach``: a stance another robot, holding nothing, stands
-        on that does (the only one beside a narrow pier, say); that robot steps off it first."""
+    def _taken_stance(self, robot: int, attach: Face, reasons: Counter, taking_out: Cell | None = None
+                      ) -> tuple[Face, Navigation | None] | None:
+        """When no free stance grips ``attach`` (``taking_out``: as in `_reach`): a stance another
+        robot, holding nothing, stands on that does (the only one beside a narrow pier, say); that
+        robot steps off it first."""
         for other, face in sorted(self.state.stance.items()):
-            if other == robot or other in self.holding or self.work.grip(face, attach, holding=True) is not None:
+            if other == robot or other in self.holding:
+                continue
+            why = self.work.grip(face, attach, holding=True) if taking_out is None \
+                else self.work.removal(face, taking_out, attach)
+            if why is not None:
                 continue
             if self._step_off(other, {face.cell[:2]}):
-                found = self._reach(robot, [face], attach, True, reasons)
+                found = self._reach(robot, [face], attach, True, reasons, taking_out=taking_out)
                 if found is not None:
                     return found
         return None
@@ -332,7 +338,8 @@ class TaskBuilder:
             if self.state.occupied((cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])):
                 continue
             attach = Face((cell[0] - d[0], cell[1] - d[1], cell[2] - d[2]), direction_of(d))
-            found = self._reach(robot, stances, attach, True, reasons, taking_out=cell)
+            found = self._reach(robot, stances, attach, True, reasons, taking_out=cell) \
+                or self._taken_stance(robot, attach, reasons, taking_out=cell)
             if found is not None:
                 break
         else:
@@ -345,7 +352,8 @@ class TaskBuilder:
         feed = min(self.site.feeds, key=lambda f: (manhattan((*f, 0), (*cell[:2], 0)), f))
         at = (feed[0], feed[1], self.state.height(feed))
         drop = top_face((at[0], at[1], at[2] - 1))
-        found = self._reach(robot, self._ranked(robot, at), drop, True, reasons)
+        found = self._reach(robot, self._ranked(robot, at), drop, True, reasons) \
+            or self._taken_stance(robot, drop, reasons)
         if found is None:
             raise InfeasiblePlanError(f"scaffold block from {list(cell)}: robot {robot} can carry it to no stance "
                                       f"at feed {list(feed)} ({_reasons(reasons)})", [cell])
@@ -507,7 +515,7 @@ class TaskBuilder:
         self.place(carrier, target, "build", block)
 
 
-def _spanned(a: Cell, b: Cell) -> Iterable[Column]:
+def spanned(a: Cell, b: Cell) -> Iterable[Column]:
     """The columns a step from cell ``a`` to cell ``b`` passes over (their bounding box)."""
     for x in range(min(a[0], b[0]), max(a[0], b[0]) + 1):
         for y in range(min(a[1], b[1]), max(a[1], b[1]) + 1):

@@ -7,9 +7,12 @@ sideways far enough to set most overhangs (an arch's lintel, a bridge deck).
 Temporary blocks fix each of these: stairs (`planning.stairs`: landings
 beside pillars, flights up tall parts) and falsework (`planning.scaffold`: a
 column under every block with nothing below it, so no block is set
-sideways). `plan_repaired` plans with each rung in turn, cheapest first, and
-returns the first plan that passes, with every refusal on the way: none,
-stairs, falsework, falsework + stairs (`RUNGS`).
+sideways). Stairs first rise by the carry climb per column, then, *gentle*,
+by one block: the 3-block carrying climb works only where the lower step is
+wide enough (a 7-high pillar's landing cannot be climbed onto from a 1 x 1
+step 3 lower, nor 2 lower; 1 lower it can). `plan_repaired` plans with each
+rung in turn, cheapest first, and returns the first plan that passes, with
+every refusal on the way (`RUNGS`).
 
 Each rung is planned with every grip and walk checked, as always, so a
 repaired plan is as feasible as any other. A structure no rung builds is
@@ -32,7 +35,7 @@ from .plan import SCAFFOLD_MARGIN, ConstructionPlan, plan_construction
 from .scaffold import Scaffold, ScaffoldError, plan_scaffold
 from .stairs import StairsError
 
-RUNGS = ("none", "stairs", "falsework", "falsework + stairs")
+RUNGS = ("none", "stairs", "gentle stairs", "falsework", "falsework + stairs", "falsework + gentle stairs")
 """The rungs tried, cheapest first."""
 
 
@@ -64,10 +67,12 @@ class Repaired:
 
 
 def site_for(structure: Structure, robots: int, *, seed: int = 0, feeds: Sequence[str | Column] | None = None,
-             scaffold: Scaffold | None = None) -> Site:
-    """`Site.default` around ``structure`` (and ``scaffold``, with room to pull its blocks out);
-    ``feeds``: columns and layout names (`site.feed_columns`), None for the default feed."""
-    ground, margin = (structure, 1) if scaffold is None else (scaffold.with_structure(structure), SCAFFOLD_MARGIN)
+             scaffold: Scaffold | None = None, margin: int = 1) -> Site:
+    """`Site.default` around ``structure`` with ``margin`` floor cells (and ``scaffold``, with room to
+    pull its blocks out: `SCAFFOLD_MARGIN` at least); ``feeds``: columns and layout names
+    (`site.feed_columns`), None for the default feed."""
+    ground, margin = (structure, margin) if scaffold is None else (scaffold.with_structure(structure),
+                                                                   max(margin, SCAFFOLD_MARGIN))
     columns = None if not feeds else list(feed_columns(feeds, ground, margin))
     return Site.default(ground, robots, feeds=columns, seed=seed, margin=margin)
 
@@ -79,16 +84,21 @@ def rung_scaffold(structure: Structure, rung: str, *, geometry: InchwormGeometry
 
     if rung == "none":
         return None
+    if rung not in RUNGS:
+        raise InvalidInputError(f"unknown repair rung {rung!r}; choose one of {', '.join(RUNGS)}")
     method = "falsework" if rung.startswith("falsework") else "milp"     # milp: no blocks, it is achievable
     stairs = carry_climb(geometry) if rung.endswith("stairs") else None
-    return plan_scaffold(structure, method=method, stairs=stairs, time_limit=time_limit, name=name)
+    step = 1 if rung.endswith("gentle stairs") else None
+    return plan_scaffold(structure, method=method, stairs=stairs, stairs_step=step, time_limit=time_limit,
+                         name=name)
 
 
 def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str | Column] | None = None,
                   seed: int = 0, geometry: InchwormGeometry | None = None, name: str = "structure",
-                  time_limit: float = 10.0, **options) -> Repaired:
+                  time_limit: float = 10.0, margin: int = 1, **options) -> Repaired:
     """Plan ``structure`` with ``robots``, repaired with temporary blocks if it is refused
-    (module docstring). ``options`` go to `plan_construction`. Raises `InfeasiblePlanError`
+    (module docstring), on a site with ``margin`` floor cells (`site_for`). ``options`` go to
+    `plan_construction`. Raises `InfeasiblePlanError`
     when no rung plans (the first rung's reason, then the others'), and
     `UnachievableStructureError` as `plan_construction` does."""
     attempts: list[Attempt] = []
@@ -102,7 +112,7 @@ def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str 
                 attempts.append(Attempt(rung, "the same temporary blocks as a rung before"))
                 continue
             tried.add(cells)
-            site = site_for(structure, robots, seed=seed, feeds=feeds, scaffold=scaffold)
+            site = site_for(structure, robots, seed=seed, feeds=feeds, scaffold=scaffold, margin=margin)
             plan = plan_construction(structure, site=site, geometry=geometry, seed=seed, name=name,
                                      time_limit=time_limit, scaffold=scaffold, **options)
         except InfeasiblePlanError as exc:

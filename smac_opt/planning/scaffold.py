@@ -437,7 +437,7 @@ def props_for(structure: Structure, *, columns: bool = False) -> set[Cell]:
 
 
 def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = False, pulls: str = "any",
-                  stairs: int | None = None, time_limit: float = 10.0,
+                  stairs: int | None = None, stairs_step: int | None = None, time_limit: float = 10.0,
                   milp_max_nodes: int = DEFAULT_MILP_MAX_NODES, name: str = "structure") -> Scaffold:
     """Choose a scaffold for ``structure`` (empty when it is achievable) and its removal order.
 
@@ -449,7 +449,8 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
     sideways; ``"up"`` puts no scaffold under a block of the structure, so every scaffold block
     comes out upwards (more blocks; hanging cells are then set against the scaffold sideways).
     ``stairs``: the carry climb (blocks; `navigation.worksite.carry_climb`): add stairs so that a
-    robot carrying a block gets up every column (`stairs.stairs_for`), taken out with the rest."""
+    robot carrying a block gets up every column (`stairs.stairs_for`), taken out with the rest;
+    ``stairs_step``: the rise of each flight step (blocks, 1..``stairs``; default ``stairs``)."""
     if method not in METHODS:
         raise InvalidInputError(f"unknown scaffold method {method!r}; choose one of {', '.join(METHODS)}")
     if pulls not in _PULL_WORDS:
@@ -484,7 +485,8 @@ def plan_scaffold(structure: Structure, *, method: str = "milp", props: bool = F
         except SolverError as exc:           # infeasible among its candidates: the greedy looks further
             cells, status = greedy_scaffold(permanent, pulls), f"greedy (MILP: {exc})"
     if stairs is not None:
-        cells |= stairs_for(permanent.add(*cells) if cells else permanent, climb=stairs)
+        cells |= stairs_for(permanent.add(*cells) if cells else permanent, climb=stairs,
+                            step=stairs if stairs_step is None else stairs_step)
         status += " + stairs"
     built = permanent.add(*cells) if cells else permanent
     if unsupported_cells(built):                 # second route: the bottom-up checker itself

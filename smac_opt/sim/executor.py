@@ -58,6 +58,7 @@ from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
 from ..lattice import DIRECTIONS, Cell, Direction, Face, manhattan, offset
 from ..navigation.worksite import Worksite, top_face
+from ..planning.builder import spanned
 from ..planning.plan import ConstructionPlan
 from ..planning.tasks import Task
 from ..site import Column
@@ -137,6 +138,7 @@ class Robot:
     blocked_by: Face | None = None    # the face, another robot's, it waits to have free
     can_give_way: bool = False        # it waits where it may walk aside for a while (`_give_way`)
     give_way: Face | None = None      # asked to step off this face (deadlock breaking)
+    keep_off: frozenset = frozenset() # and not to step onto these (another robot's route)
     giving_way: bool = False          # walking aside now: not asked again, no waiting for holes
     task: Task | None = None
     done: bool = False
@@ -180,7 +182,10 @@ class Simulation:
         self.placed_at: dict[Cell, float] = {}
         removals = [t for t in plan.scaffold.tasks if t.purpose == "remove"] if plan.scaffold else []
         self.scaffold = [t.cell for t in removals]                    # in removal order
-        self._removal_before = {b.seq: a.seq for a, b in zip(removals, removals[1:])}
+        # one removal after the other, each once the block before is back at its feed: the plan's
+        # walk there was checked with the next block still standing (it may be the way down)
+        returned = {t.block: t.seq for t in plan.scaffold.tasks if t.purpose == "return"} if removals else {}
+        self._removal_before = {b.seq: returned.get(a.block, a.seq) for a, b in zip(removals, removals[1:])}
         builds = [t.cell for t in self.tasks if t.kind == "place" and t.purpose == "build"]
         self._builds_left = len(builds)
         self.blueprint = [c for c in builds if c not in set(self.scaffold)] if removals else builds  # at the end
@@ -348,7 +353,7 @@ class Simulation:
             if not ok:
                 self.failure = self.failure or f"robot {robot.id} failed task {robot.task.seq}: {robot.waiting_for}"
                 return
-        robot.done = True
+        robot.done, robot.task = True, None      # (a finished make-way walk must not look under way)
         self.finished_at = max(self.finished_at, self.env.now)
         self.log(robot.id, "done")
 
@@ -440,7 +445,10 @@ class Simulation:
                 r.set_down, ctx.set_aside = False, True
                 return False
         while not self._stance_free(r):
-            r.waiting_for = f"face {t.stance} (robot {self.docked[t.stance]} stands there)"
+            holder = self.robots[self.docked[t.stance]]
+            r.waiting_for = f"face {t.stance} (robot {holder.id} stands there)"
+            if holder.done and holder.alive:      # a robot that has finished makes way
+                self._make_way(holder, t.stance)
             yield from self._waiting(r, self._change, blocked_by=t.stance)
         r.waiting_for = ""
         return True
@@ -470,7 +478,8 @@ class Simulation:
     def _give_way(self, r: Robot):
         """Step off ``r.give_way`` to the nearest free finished column top, holding a block or not."""
         face, r.give_way = r.give_way, None
-        spot = self._aside(r, {face})
+        spot = self._aside(r, {face} | r.keep_off)
+        r.keep_off = frozenset()
         if spot is not None and r.face == face:
             self.log(r.id, "give-way", to=str(spot), frees=str(face))
             r.giving_way = True
@@ -602,8 +611,10 @@ class Simulation:
                 nav = self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
                                      start_source=r.trailing, occupied=self._others(r), motions=ompl)
             except NoPathError as exc:
-                if pending is not None and pending[0].anchor == r.face and pending[0].source == r.trailing:
+                if pending is not None and pending[0].anchor == r.face and pending[0].source == r.trailing \
+                        and pending[0].target in self.work.graph:
                     # mid-walk, the only way on is the step planned before: wait until it is free
+                    # (a face that is gone, a scaffold block taken out, is not waited for)
                     r.waiting_for = f"face {pending[0].target} for the next step"
                     while not self._can_dock(r, pending[0].target):
                         yield self._change
@@ -611,6 +622,10 @@ class Simulation:
                     pending = None
                     continue
                 r.waiting_for = f"a path to {goal} ({exc})"
+                if retries < max_retries and self._clear_route(r, goal):
+                    retries += 1
+                    yield self._change | self.env.timeout(self.config.retry_wait_s)
+                    continue
                 if self._repairing is not None:   # out of plan: robots that have finished may be in the way
                     for other in self.robots:
                         if other.alive and other.done and other.face.cell[2] >= 0:
@@ -686,6 +701,39 @@ class Simulation:
         top = self._aside(robot, {face})
         if top is not None:
             self._step_off_to(robot, top)
+
+    def _clear_route(self, r: Robot, goal: Face) -> bool:
+        """No path for ``r`` to ``goal``: if robots that have finished, or wait where they may step
+        aside, stand in the way of the walk it would make without them, ask them to step off its
+        route. True if any was asked."""
+        idle = {o.face: o for o in self.robots
+                if o.alive and o.id != r.id and (o.done or (o.stuck and o.can_give_way and o.give_way is None))}
+        if not idle:
+            return False
+        others = [f for f in self._others(r) if f not in idle]
+        try:
+            free = self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
+                                  start_source=r.trailing, occupied=others)
+        except NoPathError:
+            return False
+        route = {col for s in free.path.steps for col in spanned(s.anchor.cell, s.target.cell)}
+        tops = frozenset(self.work.top_of(c) for c in route)
+        asked = False
+        for face, other in idle.items():
+            if face.cell[:2] not in route:
+                continue
+            if not other.done:                   # it steps aside once woken, and comes back (`_give_way`)
+                other.give_way, other.keep_off = face, tops
+                if other.wake is not None and not other.wake.triggered:
+                    other.wake.succeed()
+                asked = True
+            elif (spot := self._aside(other, tops)) is not None:
+                self.log(other.id, "step-aside", to=str(spot), lets=r.id)
+                self._step_off_to(other, spot)
+                asked = True
+        if asked:
+            self._changed()
+        return asked
 
     def _park(self, robot: Robot) -> None:
         """A robot that has finished walks off the structure to the nearest free floor face

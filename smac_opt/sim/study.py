@@ -304,7 +304,10 @@ class RunSpec:
     """One run: ``structure`` (called ``name``) with ``robots`` robots and ``seed`` (robot starts and
     the run's draws), fed at ``feed_columns`` (floor columns; None: the site's default, the floor's
     low corner) under the label ``feeds``, claims by ``claim``, timing ``config`` (its seed is
-    replaced by ``seed``), ``margin`` floor cells around the footprint."""
+    replaced by ``seed``), ``margin`` floor cells around the footprint; ``repair``: a refused plan is
+    planned again with temporary blocks (`planning.repair`), its site's feeds resolved from
+    ``feed_parts`` (the configuration's layout names and columns; None: ``feed_columns``) on the
+    ground with them."""
 
     name: str
     structure: Structure
@@ -316,6 +319,8 @@ class RunSpec:
     config: SimConfig = SimConfig()
     margin: int = 1
     feeding: str = "brigade"
+    repair: bool = True
+    feed_parts: tuple[str | Column, ...] | None = None
 
     def params(self) -> dict:
         """Everything the run's outcome depends on, as JSON: the structure by its cells' SHA-256."""
@@ -327,7 +332,8 @@ class RunSpec:
                 "robots": int(self.robots), "feeds": self.feeds,
                 "feed_columns": None if self.feed_columns is None else [list(c) for c in self.feed_columns],
                 "seed": int(self.seed), "claim": self.claim, "margin": int(self.margin), "config": config,
-                **({} if self.feeding == "brigade" else {"feeding": self.feeding})}
+                **({} if self.feeding == "brigade" else {"feeding": self.feeding}),
+                **({} if self.repair else {"repair": False})}
 
     @property
     def key(self) -> str:
@@ -351,6 +357,7 @@ def execute(spec: RunSpec) -> dict:
     the site or plan is made is a failed run (stage "plan"); any other exception is logged with its
     traceback and recorded as stage "error"."""
     from ..planning import plan_construction
+    from ..planning.repair import plan_repaired
     from ..site import Site
     from .replay import replay
 
@@ -359,10 +366,17 @@ def execute(spec: RunSpec) -> dict:
               "replay": "not run", "summary": None, "robots": [], "wall_s": 0.0}
     stage = "plan"
     try:
-        site = Site.default(spec.structure, spec.robots, feeds=spec.feed_columns, margin=spec.margin,
-                            seed=spec.seed)
-        plan = plan_construction(spec.structure, site=site, claim=spec.claim, name=spec.name,
-                                 feeding=spec.feeding)
+        options = {"claim": spec.claim, "name": spec.name, "feeding": spec.feeding}
+        repaired = None
+        if spec.repair:
+            feeds = spec.feed_columns if spec.feed_parts is None else spec.feed_parts
+            repaired = plan_repaired(spec.structure, spec.robots, feeds=feeds, seed=spec.seed, margin=spec.margin,
+                                     **options)
+            plan = repaired.plan
+        else:
+            site = Site.default(spec.structure, spec.robots, feeds=spec.feed_columns, margin=spec.margin,
+                                seed=spec.seed)
+            plan = plan_construction(spec.structure, site=site, **options)
         stage = "simulate"
         res = simulate(plan, config=replace(spec.config, seed=spec.seed))
         audit = replay(res.events)  # a run counts as a success only if its log replays clean
@@ -373,7 +387,8 @@ def execute(spec: RunSpec) -> dict:
         doing = "planning" if stage == "plan" else "simulating"
         record.update(failure=f"internal error while {doing}: {type(exc).__name__}: {exc}", stage="error")
     else:
-        summary = {**res.to_dict(), "feeding": plan.feeding}   # lean may have been planned as a brigade
+        summary = {**res.to_dict(), "feeding": plan.feeding,   # lean may have been planned as a brigade
+                   "repair": None if repaired is None else repaired.to_dict()}
         record["robots"] = summary.pop("robots", [])
         summary.pop("violations", None)  # the failure names the first; the replay verdict is its own field
         ok = res.success and audit.ok
@@ -399,14 +414,14 @@ def _jsonable(value):
 
 def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4), seeds: int = 1,
                 claim: str = "auction", config: SimConfig = SimConfig(), *, margin: int = 1,
-                name: str | None = None,
+                repair: bool = True, name: str | None = None,
                 progress: Callable[[int, int, StudyRun], None] | None = None) -> StudyResult:
     """Plan and simulate ``structure`` once per robot count and seed (paper §V, scalability study),
     one after the other in this process, with the site's default feed (the floor's low corner).
 
     Seeds run from ``config.seed`` to ``config.seed + seeds - 1``; a seed sets the robots' random
     starts (`Site.default` with ``margin`` cells of floor around the footprint) and the run's
-    random draws. ``progress(done, total, run)`` is called after each run. Runs that fail (refused at
+    random draws; ``repair`` as in `RunSpec`. ``progress(done, total, run)`` is called after each run. Runs that fail (refused at
     plan time, a deadlock, a log that does not replay) are kept with their failure; they are left
     out of the fit. For several structures, feed configurations, a cluster or a resumable folder,
     use `sim.sweep.sweep`: its runs are the same (`execute`).
@@ -418,7 +433,7 @@ def scalability(structure: Structure | str, robots: Iterable[int] = (1, 2, 3, 4)
     counts = _robot_counts(robots)
     if int(seeds) != seeds or seeds < 1:
         raise InvalidInputError(f"seeds must be a positive integer, got {seeds!r}")
-    specs = [RunSpec(name, structure, n, config.seed + k, claim=claim, config=config, margin=margin)
+    specs = [RunSpec(name, structure, n, config.seed + k, claim=claim, config=config, margin=margin, repair=repair)
              for n in counts for k in range(int(seeds))]
     runs = []
     for done, spec in enumerate(specs, start=1):

@@ -223,8 +223,8 @@ def _seed_list(seeds, first: int) -> tuple[int, ...]:
 
 
 def grid(structures, robots: Iterable[int] = (1, 2, 3, 4), feeds: Iterable = (DEFAULT_FEEDS,), seeds=1, *,
-         claim: str = "auction", config: SimConfig = SimConfig(), margin: int = 1, feeding: str = "brigade"
-         ) -> list[RunSpec]:
+         claim: str = "auction", config: SimConfig = SimConfig(), margin: int = 1, feeding: str = "brigade",
+         repair: bool = True) -> list[RunSpec]:
     """The runs of a sweep (see `sweep`), in grid order: structures, feed configurations, robots, seeds."""
     from ..planning.claims import CLAIM_RULES
     from ..planning.plan import FEEDING
@@ -244,7 +244,8 @@ def grid(structures, robots: Iterable[int] = (1, 2, 3, 4), feeds: Iterable = (DE
     if isinstance(margin, bool) or int(margin) != margin or margin < 0:
         raise InvalidInputError(f"margin must be a non-negative number of cells, got {margin!r}")
     seed_values = _seed_list(seeds, config.seed)
-    return [RunSpec(name, s, n, seed, fc.label, fc.columns(s, int(margin)), claim, config, int(margin), feeding)
+    return [RunSpec(name, s, n, seed, fc.label, fc.columns(s, int(margin)), claim, config, int(margin), feeding,
+                    bool(repair), fc.parts)
             for name, s in named for fc in configs for n in counts for seed in seed_values]
 
 
@@ -318,7 +319,7 @@ def machine_cores() -> int:
 
 def sweep(structures, robots: Iterable[int] = (1, 2, 3, 4), feeds: Iterable = (DEFAULT_FEEDS,), seeds=1, *,
           claim: str = "auction", config: SimConfig = SimConfig(), margin: int = 1, feeding: str = "brigade",
-          out: str | os.PathLike | None = None, client=None, workers: int | None = None,
+          repair: bool = True, out: str | os.PathLike | None = None, client=None, workers: int | None = None,
           connect_timeout: float = 10.0, fresh: bool = False,
           progress: Callable[[int, int, dict], None] | None = None) -> SweepResult:
     """Run ``structures`` × ``robots`` × ``feeds`` × ``seeds`` (see the module docstring).
@@ -327,7 +328,7 @@ def sweep(structures, robots: Iterable[int] = (1, 2, 3, 4), feeds: Iterable = (D
     mapping name -> Structure. ``feeds``: feed configurations (`feed_config`), e.g.
     ``("corner", "sides", "3,-1;-1,3")``. ``seeds``: a count (seeds ``config.seed`` onwards) or
     the seeds themselves. ``claim``, ``config`` and ``margin`` as in `study.scalability`;
-    ``feeding`` as in `planning.plan_construction`.
+    ``feeding`` as in `planning.plan_construction`; ``repair`` as in `study.RunSpec`.
 
     ``out``: a folder; every finished run is stored in ``out/runs`` as it completes, stored runs
     are reused (``fresh=True``: run them all again), and the table is written as
@@ -340,7 +341,8 @@ def sweep(structures, robots: Iterable[int] = (1, 2, 3, 4), feeds: Iterable = (D
     Raises `InvalidInputError` for bad input or a scheduler that does not answer within
     ``connect_timeout`` seconds (or has no worker by then); a run that fails is a failed row.
     """
-    specs = grid(structures, robots, feeds, seeds, claim=claim, config=config, margin=margin, feeding=feeding)
+    specs = grid(structures, robots, feeds, seeds, claim=claim, config=config, margin=margin, feeding=feeding,
+                 repair=repair)
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers
                                 or not 0 <= workers <= MAX_WORKERS):
         raise InvalidInputError(f"workers must be 0 to {MAX_WORKERS}, got {workers!r}")

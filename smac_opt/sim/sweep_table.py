@@ -23,7 +23,7 @@ from ..formats import atomic_write
 
 TABLE_COLUMNS: dict[str, str] = {
     "structure": "str", "blocks": "int64", "feeds": "str", "feed_count": "int64", "robots": "int64",
-    "seed": "int64", "claim": "str", "feeding": "str", "timing": "str",
+    "seed": "int64", "claim": "str", "feeding": "str", "repair": "str", "timing": "str",
     "success": "bool", "failure": "str", "stage": "str", "replay": "str",
     "blocks_placed": "int64", "blocks_required": "int64", "makespan_s": "float64",
     "lower_bound_s": "float64", "ratio_to_lower_bound": "float64",
@@ -32,7 +32,8 @@ TABLE_COLUMNS: dict[str, str] = {
     "planner_wall_s": "float64", "wall_s": "float64", "key": "str",
 }
 """The tidy table's columns and dtypes, in order. ``feeding``: how the plan fed blocks (a run
-asked for ``lean`` may have been planned as a brigade); ``feeds`` is the configuration's label,
+asked for ``lean`` may have been planned as a brigade); ``repair`` the rung of temporary blocks the
+plan was made with (`planning.repair.RUNGS`: "none" for the plain plan; "" when refused); ``feeds`` is the configuration's label,
 ``feed_count`` its feeds on this structure; ``stage`` where a failed run stopped (`study.RUN_STAGES`,
 "" on success); ``replay`` the verdict of the event log's replay ("clean", its first violation, or
 "not run"); ``makespan_s`` simulated seconds (when it stopped, for a failed simulation; NaN when
@@ -54,7 +55,9 @@ def run_row(record: dict) -> dict:
         "structure": p["structure"], "blocks": p["blocks"], "feeds": p["feeds"],
         "feed_count": len(p["feed_columns"]) if p["feed_columns"] is not None else 1,
         "robots": p["robots"], "seed": p["seed"], "claim": p["claim"],
-        "feeding": s.get("feeding", p.get("feeding", "brigade")), "timing": p["config"]["timing"],
+        "feeding": s.get("feeding", p.get("feeding", "brigade")),
+        "repair": (s.get("repair") or {"rung": "none"})["rung"] if record["summary"] else "",
+        "timing": p["config"]["timing"],
         "success": bool(record["success"]), "failure": record["failure"] or "", "stage": record["stage"] or "",
         "replay": record["replay"],
         "blocks_placed": s.get("blocks_placed", 0), "blocks_required": s.get("blocks_required", p["blocks"]),

@@ -52,6 +52,39 @@ def test_the_arch_is_refused_plain_and_built_with_landings_beside_its_pillars(ar
     assert result.scaffold_placed == result.scaffold_removed == len(repaired.scaffold.cells)
 
 
+def test_a_tall_pillar_is_built_with_gentle_stairs_where_steep_ones_fail():
+    """A 6-high 1 x 1 pillar: its landing cannot be climbed onto with a block from a step 3 lower
+    (the steep stairs are refused at plan time); stairs rising one block per column build it."""
+    pillar = Structure.from_cells([(0, 0, z) for z in range(6)])
+    repaired = plan_repaired(pillar, 2, name="pillar", divisions="graph")
+    assert [a.rung for a in repaired.attempts] == ["none", "stairs", "gentle stairs"]
+    assert "no stance that grips it" in repaired.attempts[1].refused
+    result = simulate(repaired.plan)
+    assert result.success, result.failure
+    report = replay(result.events)
+    assert report.ok, report.first()
+    assert final_cells(result.events) == set(pillar.cells)
+
+
+@pytest.mark.parametrize("name", ["arch", "bridge"])
+def test_eight_robots_on_a_small_site_build_and_take_the_scaffold_out_one_block_after_the_other(name):
+    """8 robots around an 11- or 32-block structure. The plan checked each scaffold block's return
+    walk with the next block still standing (it can be the way down), so the run takes the next
+    one out only once the one before is back at its feed: it deadlocked when a robot still on the
+    stairs lost the block under its next step. Robots that have finished make way for a stance or
+    a route (the bridge's deadlocked around the feed)."""
+    repaired = plan_repaired(structures.get(name), 8, name=name, divisions="graph")
+    result = simulate(repaired.plan)
+    assert result.success, result.failure
+    report = replay(result.events)
+    assert report.ok, report.first()
+    assert final_cells(result.events) == set(structures.get(name).cells)
+    removed = [e for e in result.events if e["event"] == "removed"]
+    returned = {e["block"]: e["t"] for e in result.events if e["event"] == "returned"}
+    assert len(removed) == len(returned) == len(repaired.scaffold.cells)
+    assert all(b["start"] >= returned[a["block"]] for a, b in zip(removed, removed[1:]))
+
+
 def test_a_lid_over_a_closed_cavity_is_refused_on_every_rung_with_each_reason():
     """A closed 5 x 5 x 5 box: the lid's middle can only be set sideways (out of the paper robot's
     reach), and falsework under it could never come out of the cavity."""

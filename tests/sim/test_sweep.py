@@ -70,7 +70,7 @@ def test_a_run_key_covers_every_parameter_and_nothing_else():
               RunSpec("s", structures.stairs(), 2, 1), RunSpec("t", structures.stairs(), 2, 0),
               RunSpec("s", structures.stairs(), 2, 0, "x", ((4, 0),)), RunSpec("s", structures.stairs(), 2, 0, claim="optimal"),
               RunSpec("s", structures.stairs(), 2, 0, config=SimConfig(step_s=41.0)),
-              RunSpec("s", structures.stairs(), 2, 0, margin=2)]
+              RunSpec("s", structures.stairs(), 2, 0, margin=2), RunSpec("s", structures.stairs(), 2, 0, repair=False)]
     assert len({base.key, *(o.key for o in others)}) == 1 + len(others)
     # the config's own seed is not a parameter: the run's seed replaces it
     assert RunSpec("s", structures.stairs(), 2, 0, config=SimConfig(seed=9)).key == base.key
@@ -304,6 +304,18 @@ def test_lean_feeding_is_its_own_run_and_its_own_column():
         grid({"stairs": structures.stairs()}, feeding="fast")
 
 
+def test_a_refused_plan_is_repaired_unless_asked_not_to_and_the_table_says_with_what():
+    """arch: the paper robot cannot top its 1 x 1 pillars, so its plain plan is refused; the sweep
+    plans it again with stairs (`planning.repair`), as `smac simulate` does."""
+    repaired = sweep({"arch": structures.arch()}, robots=(2,), workers=0).table()
+    plain = sweep({"arch": structures.arch()}, robots=(2,), repair=False, workers=0).table()
+    assert bool(repaired["success"][0]) and repaired["replay"][0] == "clean" and repaired["repair"][0] == "stairs"
+    assert not bool(plain["success"][0]) and plain["stage"][0] == "plan" and plain["repair"][0] == ""
+    assert "[0, 0, 2]" in plain["failure"][0] and repaired["key"][0] != plain["key"][0]
+    stairs = sweep({"stairs": structures.stairs()}, robots=(1,), workers=0).table()
+    assert stairs["repair"][0] == "none"
+
+
 def test_a_feed_off_the_floor_fails_that_run_only():
     result = sweep({"stairs": structures.stairs()}, robots=(1,), feeds=("corner", "30,30"), workers=0)
     ok, off = result.rows()
@@ -312,7 +324,7 @@ def test_a_feed_off_the_floor_fails_that_run_only():
 
 
 def test_a_run_that_raises_a_bug_is_a_failed_row_that_is_not_stored(monkeypatch, tmp_path):
-    import smac_opt.planning as planning
+    import smac_opt.planning.repair as planning      # the study plans through the repair ladder
 
     real = planning.plan_construction
 
