@@ -147,6 +147,28 @@ def test_no_path_between_separated_regions_exhausts_the_search():
         fs.path(FLOOR(-1, -1), Face((2, 2, 0), D.PZ))
 
 
+def test_a_failed_search_is_not_run_again_until_the_structure_changes():
+    """Searches are deterministic: the same question on the same graph fails the same way, at once
+    (no step is checked); once a block is added the search runs again."""
+    s = structures.cube(5, hollow=True)
+    fs = FaceStar(s, G, floor=FloorExtent(-1, -1, 5, 5))
+    start, goal = FLOOR(-1, -1), Face((2, 2, 4), D.NZ)           # the lid's underside, inside
+    with pytest.raises(NoPathError) as first:
+        fs.path(start, goal)
+    checks = fs.checker.checks
+    with pytest.raises(NoPathError) as again:
+        fs.path(start, goal)
+    assert str(again.value) == str(first.value) and fs.checker.checks == checks
+    with pytest.raises(NoPathError):                              # another question is searched
+        fs.path(start, goal, max_expansions=50)
+    assert fs.checker.checks > checks
+    checks = fs.checker.checks
+    fs.update(fs.graph.with_block((4, 4, 5)))                     # a block on the lid
+    with pytest.raises(NoPathError):
+        fs.path(start, goal)
+    assert fs.checker.checks > checks
+
+
 def test_occupied_faces_are_obstacles_and_bad_faces_are_refused():
     s = structures.plane(4, 1)
     fs = FaceStar(s, G)
