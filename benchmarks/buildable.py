@@ -97,11 +97,13 @@ def _reason(text: str) -> str:
     return f"{text.split(':')[0][:60]}: {why[:90]}"
 
 
-def _jobs(fn, args: list[tuple], jobs: int) -> list[dict]:
+def _jobs(fn, args: list[tuple], jobs: int):
+    """The rows of ``fn`` over ``args``, in order, each as soon as it is done."""
     if jobs <= 1:
-        return [fn(*a) for a in args]
+        yield from (fn(*a) for a in args)
+        return
     with ProcessPoolExecutor(jobs) as pool:
-        return list(pool.map(fn, *zip(*args)))
+        yield from pool.map(fn, *zip(*args))
 
 
 def table(robot_counts: list[int], faults: str | None, stop: bool, jobs: int, links: str, only: str | None,
@@ -121,7 +123,7 @@ def corpus_run(n: int, robots: int, jobs: int) -> None:
 
     items = corpus(n, seed=0)
     t0 = time.perf_counter()
-    rows = _jobs(run_one, [(name, s, robots) for name, s in items], jobs)
+    rows = list(_jobs(run_one, [(name, s, robots) for name, s in items], jobs))
     outcomes = Counter(r["outcome"] for r in rows)
     reasons = Counter(_kind_of_refusal(r["reason"]) for r in rows if r["outcome"] == "refused")
     print(f"# corpus({n}, seed=0), {robots} robots: {time.perf_counter() - t0:.0f} s wall")

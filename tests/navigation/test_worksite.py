@@ -3,7 +3,7 @@
 These pin down why the paper's robot refuses sheer towers at plan time (and why no hand-off
 chain helps without a ledge to set the block on): a carried block goes over climbs of at most
 3 blocks, a robot on a wall cannot set a block on the top, and a robot on the top cannot take
-a block from the wall. Each "cannot" test has a "can" twin on the same site, so it fails if
+a block from the wall; and why the temple is: no face sets its roof's middle sideways. Each "cannot" test has a "can" twin on the same site, so it fails if
 the checks stop rejecting, or start rejecting everything.
 """
 
@@ -72,3 +72,38 @@ def test_from_the_top_a_block_on_the_wall_cannot_be_taken(tower):
 
 def test_on_the_top_a_block_goes_on_the_next_column(tower):
     assert tower.grip(Face((1, 0, HEIGHT - 1), PZ), Face((0, 0, HEIGHT - 1), PZ), holding=True) is None
+
+
+def _temple_without(target) -> Worksite:
+    from smac_opt import structures
+
+    work = Worksite(FloorExtent(-2, -2, 9, 7))
+    for cell in sorted(set(structures.get("temple").cells) - {target}, key=lambda c: c[2]):
+        work.add(cell)
+    return work
+
+
+def test_no_stance_on_any_face_sets_the_middle_of_a_roof_over_open_space():
+    """The temple's roof middle, (3, 2, 4), with every other block in place: for each of the four
+    neighbours it could be set against (held by the face opposite, paper §III-C), no face within
+    5 cells, top, side or underside, gives a grip with either foot. Why no repair builds the temple
+    with the paper's robot (its falsework could not come out from under the roof either)."""
+    from smac_opt.lattice import DIRECTIONS
+
+    target = (3, 2, 4)
+    work = _temple_without(target)
+    beside = [Face(n, d.opposite) for d in DIRECTIONS if d.vector[2] == 0
+              for n in [tuple(t + v for t, v in zip(target, d.vector))] if n in work.placed]
+    assert len(beside) == 4
+    near = [f for f in work.graph.faces if sum(abs(a - b) for a, b in zip(f.cell, target)) <= 5]
+    assert len(near) > 100
+    assert all(work.grip(f, attach, holding=True, foot=foot) is not None
+               for attach in beside for f in near for foot in (Foot.ONE, Foot.TWO))
+
+
+def test_the_roof_edge_over_a_gap_is_set_from_the_side_of_the_roof():
+    """The twin: (6, 3, 4), on the roof's edge between two columns, goes against (5, 3, 4) from a
+    robot anchored on the roof's outer side face (6, 2, 4) +x, not from a top."""
+    work = _temple_without((6, 3, 4))
+    assert work.grip(Face((6, 2, 4), Direction.PX), Face((5, 3, 4), Direction.PX), holding=True) is None
+    assert work.grip(Face((6, 2, 4), PZ), Face((5, 3, 4), Direction.PX), holding=True) is not None
