@@ -320,7 +320,10 @@ class Simulation:
                 if robot is None:
                     yield self._change
                 else:
-                    robot.waiting_for = f"robot {self.docked[under[0]]} to leave {under[0]}"
+                    holder = self.robots[self.docked[under[0]]]
+                    robot.waiting_for = f"robot {holder.id} to leave {under[0]}"
+                    if holder.done and holder.alive:      # a robot that has finished makes way
+                        self._make_way(holder, under[0])
                     yield from self._waiting(robot, self._change, blocked_by=under[0], give_way=False)
                 continue
             return
