@@ -123,7 +123,10 @@ def corpus_run(n: int, robots: int, jobs: int) -> None:
 
     items = corpus(n, seed=0)
     t0 = time.perf_counter()
-    rows = list(_jobs(run_one, [(name, s, robots) for name, s in items], jobs))
+    rows = []
+    for r in _jobs(run_one, [(name, s, robots) for name, s in items], jobs):   # each row as it is done:
+        print(_row_text(r), flush=True)                                       # a cut-short run keeps them
+        rows.append(r)
     outcomes = Counter(r["outcome"] for r in rows)
     reasons = Counter(_kind_of_refusal(r["reason"]) for r in rows if r["outcome"] == "refused")
     print(f"# corpus({n}, seed=0), {robots} robots: {time.perf_counter() - t0:.0f} s wall")
