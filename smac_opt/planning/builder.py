@@ -245,8 +245,8 @@ class TaskBuilder:
                 else self.work.removal(face, taking_out, attach)
             if why is not None:
                 continue
-            if self._step_off(other, {face.cell[:2]}):
-                found = self._reach(robot, [face], attach, True, reasons, taking_out=taking_out)
+            if self._step_off(other, {face.cell[:2]}):       # the grip is checked: only the walk is left
+                found = self._reach(robot, [face], None, True, reasons)
                 if found is not None:
                     return found
         return None

@@ -98,9 +98,8 @@ def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str 
                   time_limit: float = 10.0, margin: int = 1, **options) -> Repaired:
     """Plan ``structure`` with ``robots``, repaired with temporary blocks if it is refused
     (module docstring), on a site with ``margin`` floor cells (`site_for`). ``options`` go to
-    `plan_construction`. Raises `InfeasiblePlanError`
-    when no rung plans (the first rung's reason, then the others'), and
-    `UnachievableStructureError` as `plan_construction` does."""
+    `plan_construction`. Raises `InfeasiblePlanError` when no rung plans (the first rung's
+    reason, then the others'), and `UnachievableStructureError` as `plan_construction` does."""
     attempts: list[Attempt] = []
     first: InfeasiblePlanError | None = None
     tried: set[tuple] = set()

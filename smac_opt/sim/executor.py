@@ -320,10 +320,8 @@ class Simulation:
                 if robot is None:
                     yield self._change
                 else:
-                    holder = self.robots[self.docked[under[0]]]
-                    robot.waiting_for = f"robot {holder.id} to leave {under[0]}"
-                    if holder.done and holder.alive:      # a robot that has finished makes way
-                        self._make_way(holder, under[0])
+                    robot.waiting_for = f"robot {self.docked[under[0]]} to leave {under[0]}"
+                    self._finished_makes_way(under[0])
                     yield from self._waiting(robot, self._change, blocked_by=under[0], give_way=False)
                 continue
             return
@@ -448,10 +446,8 @@ class Simulation:
                 r.set_down, ctx.set_aside = False, True
                 return False
         while not self._stance_free(r):
-            holder = self.robots[self.docked[t.stance]]
-            r.waiting_for = f"face {t.stance} (robot {holder.id} stands there)"
-            if holder.done and holder.alive:      # a robot that has finished makes way
-                self._make_way(holder, t.stance)
+            r.waiting_for = f"face {t.stance} (robot {self.docked[t.stance]} stands there)"
+            self._finished_makes_way(t.stance)
             yield from self._waiting(r, self._change, blocked_by=t.stance)
         r.waiting_for = ""
         return True
@@ -599,9 +595,8 @@ class Simulation:
             if holder != r.id:  # wait for the robot on the stance to leave (a finished one makes way)
                 r.waiting_for = f"face {goal} (robot {holder} stands there)"
                 other = self.robots[holder]
-                if other.done and other.alive:
-                    self._make_way(other, goal)
-                elif other.task is not None and other.task.stance == r.face and r.id < holder:
+                if not self._finished_makes_way(goal) and other.task is not None \
+                        and other.task.stance == r.face and r.id < holder:
                     # each wants the other's face: the lower id steps aside and lets it by
                     spot = self._aside(r, {goal})
                     if spot is not None:
@@ -695,6 +690,14 @@ class Simulation:
             r.waiting_for = f"face {face} to be free for the next step"
             yield self._change | self.env.timeout(deadline - self.env.now)
         return True
+
+    def _finished_makes_way(self, face: Face) -> bool:
+        """If the robot docked on ``face`` has finished, it makes way (`_make_way`): True."""
+        holder = self.robots[self.docked[face]]
+        if holder.done and holder.alive:
+            self._make_way(holder, face)
+            return True
+        return False
 
     def _make_way(self, robot: Robot, face: Face) -> None:
         """A robot that has finished steps off ``face`` (another robot's stance) to the nearest top
