@@ -12,7 +12,8 @@ Plan-time feasibility: every stance is chosen among the ranked candidates of
 block (IK and collision for the grip the attachment needs) *and* that it can
 walk to with Face* (carrying the block where it carries one). A block that no
 candidate or hand-off can place raises `InfeasiblePlanError` naming the cell
-and the reasons, at plan time.
+and the reasons, at plan time. Blocks over open space (set against a side)
+go in an order searched with those grip checks (`next_cell`).
 
 No relay over terraces (leave the block on a ledge, climb empty, pick it up
 again): a robot can set a block at most about 2 blocks above its stance but
@@ -23,6 +24,7 @@ block onto is one it could have carried the block to.
 from __future__ import annotations
 
 from collections import Counter
+from contextlib import contextmanager
 from collections.abc import Collection, Iterable, Mapping, Sequence
 
 from ..design.geometry import InchwormGeometry
@@ -45,6 +47,8 @@ LEAN_CELLS = 1
 """Hand-off cells a feeder keeps per receiver. Two, used in turn, would let it set the next block
 down while the receiver is on its way to the last, but the cells kept then wall in the feed
 (pyramid-316 with 4 and 8 robots: no lean plan, `plan_construction` falls back to the brigade)."""
+ORDER_NODES = 400
+"""States a search for the order of a division with blocks over open space visits at most."""
 EST_STEP_S = 40.0
 """Plan-time estimate of an inching step (paper §V-B), for the order blocks are fed in."""
 EST_HANDLING_S = 35.0
@@ -73,6 +77,7 @@ class TaskBuilder:
         self.total = len(blueprint)
         self.refilled: dict[Column, Cell] = {}                # feed -> the operator's next block, set down
         self._lean: dict[int, dict[int, list[Column]]] = {}   # feeder -> receiver -> its hand-off columns
+        self._orders: dict[int, list[Cell]] = {}              # robot -> its division's searched order
         self._kept: set[Cell] = set()                         # their cells, planned as if a block lay there
         self.clock: dict[int, float] = {r: 0.0 for r in range(site.robots)}   # estimated time each is done (s)
         self._cell_clock: dict[Cell, float] = {}              # estimated time a cell's last pick/place ends
@@ -88,6 +93,7 @@ class TaskBuilder:
         self.homes = dict(homes)
         self.pivots = {(c[0], c[1]) for _, c in self.homes.values()}
         self._lean.clear()
+        self._orders.clear()
         for cell in list(self._kept):
             self._unkeep(cell)
 
@@ -258,6 +264,117 @@ class TaskBuilder:
                       ) -> tuple[Face, Navigation | None] | None:
         return self._reach(robot, self._ranked(robot, cell), attach, True, reasons)
 
+    def next_cell(self, robot: int, queue: list[Cell], *, wait: bool = True) -> Cell | None:
+        """Pop the cell ``robot`` builds next from ``queue`` (a division's placement order,
+        reversed), or None when it should wait for other divisions (``wait=False``: the first
+        queued cell with a block beside it instead, whose placement then says why it fails).
+
+        A block over open space is set against a side and held by the face opposite (paper
+        §III-C), so whether and from where it can be set depends on what stands around it, and
+        blocks set earlier may take that away (a gap two cells wide leaves no room for the foot
+        and its link). A division with such blocks follows an order searched for with their
+        grips (`_hanging_order`), searched again whenever its next block cannot be set."""
+        st = self.state
+        if all(st.solid(_below(c)) for c in queue) and not self._encloses(queue[-1]):
+            return queue.pop()
+        order = self._orders.get(robot)
+        if not order or order[0] not in queue or not self._can_set(robot, order[0]):
+            order = self._orders[robot] = self._hanging_order(robot, queue)
+        if order:
+            cell = order.pop(0)
+        elif wait:
+            return None
+        else:
+            cell = next((c for c in reversed(queue) if self.state.attach_faces(c)),
+                        next((c for c in reversed(queue) if self.state.attach_faces(c, gripped=False)), queue[-1]))
+        queue.remove(cell)
+        return cell
+
+    def _can_set(self, robot: int, cell: Cell) -> bool:
+        """A block resting on another that encloses nothing, or one over open space against a side
+        with its opposite free, from a ranked stance that grips it, that encloses nothing."""
+        if self.state.solid(_below(cell)):
+            return not self._encloses(cell)
+        return bool(self.state.attach_faces(cell)) and not self._encloses(cell) and self._grips(robot, cell)
+
+    def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
+        """An order for the cells of ``queue`` in which each can be set when its turn comes
+        (`_can_set`, with the ones before it in place): depth first, blocks over open space
+        first (blocks set later may take their grips away), then queue order, at most
+        `ORDER_NODES` states; the longest prefix found when there is none."""
+        todo = list(reversed(queue))
+        path: list[Cell] = []
+        best: list[Cell] = []
+        failed: set[frozenset[Cell]] = set()
+        nodes = 0
+
+        def search() -> bool:
+            nonlocal best, nodes
+            if len(path) > len(best):
+                best = list(path)
+            left = frozenset(c for c in todo if c not in path)
+            if not left:
+                return True
+            if left in failed or nodes >= ORDER_NODES:
+                return False
+            nodes += 1
+            for cell in sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c))):
+                if not self._can_set(robot, cell):
+                    continue
+                path.append(cell)
+                with self._supposing(cell):
+                    if search():
+                        return True
+                path.pop()
+            failed.add(left)
+            return False
+
+        search()
+        return best
+
+    @contextmanager
+    def _supposing(self, cell: Cell):
+        """The plan's state as if a block were built at ``cell`` (for searching orders)."""
+        st = self.state
+        i, j = cell[0] - st.floor.x0, cell[1] - st.floor.y0
+        height = int(st.heights[i, j])
+        st.built.add(cell)
+        st.heights[i, j] = max(height, cell[2] + 1)
+        self.remaining.discard(cell)
+        self.work.add(cell)
+        try:
+            yield
+        finally:
+            self.work.remove(cell)
+            self.remaining.add(cell)
+            st.built.discard(cell)
+            st.heights[i, j] = height
+
+    def _grips(self, robot: int, cell: Cell) -> bool:
+        """Some ranked stance of ``robot`` grips a block set into ``cell`` now (no walk checked)."""
+        stances = self._ranked(robot, cell)
+        return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell) for f in stances)
+
+    def _encloses(self, cell: Cell) -> bool:
+        """Would a block at ``cell`` leave a block of the layer still to build over open space with
+        no way to be set? Such a block needs a side against a block that is built or will be
+        (resting on one, or settable in turn) with the cell opposite free now."""
+        st = self.state
+        if not any(n in self.remaining and not st.solid(_below(n)) for n in _beside(cell)):
+            return False
+        hanging = {c for c in self.remaining if c != cell and not st.solid(_below(c))}
+        st.built.add(cell)
+        try:
+            holds = st.built | {c for c in self.remaining if c != cell and c not in hanging}
+            frontier = True
+            while frontier:     # grow what can be set, until nothing more can
+                frontier = {c for c in hanging if any(n in holds and not st.occupied(o) for n, o in _sides(c))}
+                holds |= frontier
+                hanging -= frontier
+            return any(n in hanging for n in _beside(cell))
+        finally:
+            st.built.discard(cell)
+
     def pick(self, robot: int, cell: Cell, purpose: str, block: int,
              found: tuple[Face, Navigation | None] | None = None) -> None:
         reasons: Counter = Counter()
@@ -303,11 +420,19 @@ class TaskBuilder:
               found: tuple[Face, Navigation | None] | None = None) -> None:
         """Set ``robot``'s block into ``cell`` from the first stance that grips it and can be reached."""
         self._clear_column((cell[0], cell[1]))
-        attach = self.state.attach_face(cell)
-        if attach is None:
-            raise RuntimeError(f"planner bug: block {block} at {cell} would be unsupported")
+        attaches = self.state.attach_faces(cell)
+        if not attaches:
+            if not self.state.attach_faces(cell, gripped=False):
+                raise RuntimeError(f"planner bug: block {block} at {cell} would be unsupported")
+            raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): enclosed in its layer, every "
+                                      f"block it could be set against has a block opposite it, where the foot "
+                                      f"would hold it", [cell])
         reasons: Counter = Counter()
-        found = found or self._place_stance(robot, cell, attach, reasons) or self._taken_stance(robot, attach, reasons)
+        for attach in attaches:       # a block over open space may go against any side with its opposite free
+            found = found or self._place_stance(robot, cell, attach, reasons) \
+                or self._taken_stance(robot, attach, reasons)
+            if found is not None:
+                break
         if found is None:
             raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry "
                                       f"it to no stance that grips it ({_reasons(reasons)})", [cell])
@@ -520,6 +645,21 @@ def spanned(a: Cell, b: Cell) -> Iterable[Column]:
     for x in range(min(a[0], b[0]), max(a[0], b[0]) + 1):
         for y in range(min(a[1], b[1]), max(a[1], b[1]) + 1):
             yield x, y
+
+
+def _below(cell: Cell) -> Cell:
+    return cell[0], cell[1], cell[2] - 1
+
+
+def _beside(cell: Cell) -> list[Cell]:
+    x, y, z = cell
+    return [(x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z)]
+
+
+def _sides(cell: Cell) -> list[tuple[Cell, Cell]]:
+    """(neighbour, opposite neighbour) pairs of ``cell`` in its layer."""
+    a, b, c, d = _beside(cell)
+    return [(a, b), (b, a), (c, d), (d, c)]
 
 
 def _short(exc: Exception) -> str:

@@ -481,14 +481,29 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
                 builder.park(r)
         for i in rnd.divisions:
             builder.move_toward(staffed[i], done[i][0][0], "disperse")
+        laid: dict[int, list[Cell]] = {i: [] for i in rnd.divisions}     # the order blocks really go in
+
+        def feed(i: int, cell: Cell) -> None:
+            laid[i].append(cell)
+            builder.deliver(cell, i, ferry.routes[i], staffed, site.feeds[by_id[i].feed], ferry,
+                            feeders.get(by_id[i].feed))
+
         while any(queues.values()):
+            live = [i for i in rnd.divisions if queues[i]]
             if builder.lean:   # the next block to the division whose robot is done first (estimate)
-                turn = [min((i for i in rnd.divisions if queues[i]), key=lambda i: builder.clock[staffed[i]])]
-            else:              # round-robin, one block per division, queue order
-                turn = [i for i in rnd.divisions if queues[i]]
-            for i in turn:
-                builder.deliver(queues[i].pop(), i, ferry.routes[i], staffed, site.feeds[by_id[i].feed], ferry,
-                                feeders.get(by_id[i].feed))
+                live.sort(key=lambda i: builder.clock[staffed[i]])
+            fed = False        # otherwise round-robin, one block per division, queue order
+            for i in live:
+                cell = builder.next_cell(staffed[i], queues[i])
+                if cell is not None:
+                    feed(i, cell)
+                    fed = True
+                    if builder.lean:
+                        break
+            if not fed:        # no division can set a block now: the next one's placement says why
+                feed(live[0], builder.next_cell(staffed[live[0]], queues[live[0]], wait=False))
+        for i in rnd.divisions:
+            done[i] = (tuple(laid[i]), rnd.index, staffed[i])
         waiting = [q for q in waiting if q.id not in staffed]
     by_div: dict[int, list[Task]] = {q.id: [] for q in queue}
     idle_tasks = []

@@ -67,17 +67,20 @@ class BuildState:
         return [] if r is None else [r]
 
     def attach_face(self, cell: Cell) -> Face | None:
-        """A face of a built block (or the floor) the block at ``cell`` can be set against:
-        the one below first, else a built neighbour in the same layer; None if there is none."""
+        """The first of `attach_faces`, or None if the block cannot be set there now."""
+        return next(iter(self.attach_faces(cell)), None)
+
+    def attach_faces(self, cell: Cell, *, gripped: bool = True) -> list[Face]:
+        """Faces of built blocks (or the floor) the block at ``cell`` can be set against now: the
+        one below if it is solid; else each built neighbour in its layer whose opposite cell is
+        free, for the foot holds the face opposite the one set against (paper §III-C; without
+        ``gripped``, every built neighbour)."""
         below = (cell[0], cell[1], cell[2] - 1)
         if self.solid(below):
-            return Face(below, Direction.PZ)
+            return [Face(below, Direction.PZ)]
         x, y, z = cell
-        for d, dx, dy in _LATERAL_STEPS:
-            nb = (x + dx, y + dy, z)
-            if nb in self.built:
-                return Face(nb, d.opposite)
-        return None
+        return [Face((x + dx, y + dy, z), d.opposite) for d, dx, dy in _LATERAL_STEPS
+                if (x + dx, y + dy, z) in self.built and not (gripped and self.occupied((x - dx, y - dy, z)))]
 
     # ---- mutations -----------------------------------------------------------
     def put(self, cell: Cell, attach: Face, *, loose: bool, block: int) -> None:

@@ -165,16 +165,35 @@ def test_builtin_plans_replay(name, feeding):
 
 # The paper's robot (B = C = 1.506 L, 3.0-cell reach) cannot set the third block of a 1x1 pillar
 # from the floor (3.16 L between the ankles), nor carry a block up a sheer wall 4 blocks high, nor
-# hold a block sideways far enough out to attach a roof or deck overhang: refused at plan time
-# (`planning.repair` then plans them with temporary blocks). The bridge's pier tops are set (the
-# robot standing on the only stance beside one steps off it): its deck over the span is refused.
-@pytest.mark.parametrize("name, cell", [("arch", [0, 0, 2]), ("tower", [1, 1, 4]), ("temple", [6, 3, 4]),
-                                        ("bridge", [5, 1, 2])])
+# set every block of a roof over open space from a column top (`test_worksite`: its last ones
+# need a stance on a side face): refused at plan time (`planning.repair` then plans them with
+# temporary blocks), naming the block.
+@pytest.mark.parametrize("name, cell", [("arch", (0, 0, 2)), ("tower", (1, 1, 4)), ("temple", None)])
 def test_builtins_the_paper_robot_cannot_build_are_refused_at_plan_time(name, cell):
-    with pytest.raises(InfeasiblePlanError, match=re.escape(f"at {cell}")) as info:
+    with pytest.raises(InfeasiblePlanError) as info:
         plan_construction(structures.get(name), 3, claim="optimal", divisions="graph", name=name)
-    assert info.value.cells == (tuple(cell),)
+    (refused,) = info.value.cells
+    assert refused == cell if cell else refused[2] == 4          # the temple: a roof block
+    assert f"at {list(refused)}" in str(info.value)
     assert "out_of_reach" in str(info.value) or "outside_leg_plane" in str(info.value)
+
+
+@pytest.mark.parametrize("robots", [1, 3])
+def test_a_deck_over_open_space_goes_in_an_order_that_leaves_each_block_a_grip(robots):
+    """The bridge's deck between the piers is set sideways, each block held by the face opposite
+    the one it goes against (paper §III-C): the order is searched so that no gap two cells wide
+    (no room for the foot and its link) and no enclosed block is left. No temporary blocks."""
+    s = structures.get("bridge")
+    plan = plan_construction(s, robots, claim="optimal", divisions="graph", name="bridge")
+    replay(plan, s)
+    check_structure_of_plan(plan)
+    builds = [t for t in plan.tasks() if t.kind == "place" and t.purpose == "build"]
+    when = {t.cell: k for k, t in enumerate(builds)}
+    sideways = [(k, t) for k, t in enumerate(builds) if t.attach.direction is not Direction.PZ]
+    assert len(sideways) >= 8                                   # the span's 8 blocks at least
+    for k, t in sideways:                                       # the cell its foot held it from was free
+        held_from = tuple(2 * c - a for c, a in zip(t.cell, t.attach.cell))
+        assert when.get(held_from, k + 1) > k, t
 
 
 @pytest.mark.parametrize("name", ["arch", "temple"])

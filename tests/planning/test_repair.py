@@ -15,7 +15,7 @@ from smac_opt import structures
 from smac_opt.errors import InfeasiblePlanError, UnachievableStructureError
 from smac_opt.lattice import Structure
 from smac_opt.planning import plan_construction
-from smac_opt.planning.repair import RUNGS, plan_repaired
+from smac_opt.planning.repair import RUNGS, plan_repaired, rung_scaffold, site_for
 from smac_opt.sim import replay, simulate
 from smac_opt.site import Site
 
@@ -66,22 +66,30 @@ def test_a_tall_pillar_is_built_with_gentle_stairs_where_steep_ones_fail():
     assert final_cells(result.events) == set(pillar.cells)
 
 
-@pytest.mark.parametrize("name", ["arch", "bridge"])
-def test_eight_robots_on_a_small_site_build_and_take_the_scaffold_out_one_block_after_the_other(name):
-    """8 robots around an 11- or 32-block structure. The plan checked each scaffold block's return
+@pytest.mark.parametrize("name, rung", [("arch", None), ("bridge", "falsework")])
+def test_eight_robots_on_a_small_site_build_and_take_the_scaffold_out_one_block_after_the_other(name, rung):
+    """8 robots around an 11- or 32-block structure (the bridge, which builds without help, on
+    falsework all the same). The plan checked each scaffold block's return
     walk with the next block still standing (it can be the way down), so the run takes the next
     one out only once the one before is back at its feed: it deadlocked when a robot still on the
     stairs lost the block under its next step. Robots that have finished make way for a stance or
     a route (the bridge's deadlocked around the feed)."""
-    repaired = plan_repaired(structures.get(name), 8, name=name, divisions="graph")
-    result = simulate(repaired.plan)
+    s = structures.get(name)
+    if rung is None:
+        repaired = plan_repaired(s, 8, name=name, divisions="graph")
+        plan, scaffold = repaired.plan, repaired.scaffold
+    else:
+        scaffold = rung_scaffold(s, rung, name=name)
+        plan = plan_construction(s, site=site_for(s, 8, scaffold=scaffold), scaffold=scaffold, name=name,
+                                 divisions="graph")
+    result = simulate(plan)
     assert result.success, result.failure
     report = replay(result.events)
     assert report.ok, report.first()
-    assert final_cells(result.events) == set(structures.get(name).cells)
+    assert final_cells(result.events) == set(s.cells)
     removed = [e for e in result.events if e["event"] == "removed"]
     returned = {e["block"]: e["t"] for e in result.events if e["event"] == "returned"}
-    assert len(removed) == len(returned) == len(repaired.scaffold.cells)
+    assert len(removed) == len(returned) == len(scaffold.cells)
     assert all(b["start"] >= returned[a["block"]] for a, b in zip(removed, removed[1:]))
 
 
