@@ -24,15 +24,18 @@ block onto is one it could have carried the block to.
 from __future__ import annotations
 
 from collections import Counter
-from contextlib import contextmanager
 from collections.abc import Collection, Iterable, Mapping, Sequence
+from contextlib import contextmanager
+
+import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, NoPathError
 from ..kinematics.docking import Foot, direction_of
 from ..lattice import Cell, Face, manhattan
 from ..navigation.navigator import Navigation
-from ..navigation.worksite import Worksite, top_face
+from ..navigation.surface import Surface
+from ..navigation.worksite import Worksite, carry_climb, top_face
 from ..site import Column, Site
 from .ferry import FerryNetwork
 from .placement import StanceChooser
@@ -47,6 +50,8 @@ LEAN_CELLS = 1
 """Hand-off cells a feeder keeps per receiver. Two, used in turn, would let it set the next block
 down while the receiver is on its way to the last, but the cells kept then wall in the feed
 (pyramid-316 with 4 and 8 robots: no lean plan, `plan_construction` falls back to the brigade)."""
+NO_ROUTE = "walk: no carrying route"
+"""How a walk refused over the column tops begins (`Worksite.walk`): no Face* search was made."""
 ORDER_NODES = 400
 """States a search for the order of a division with blocks over open space visits at most."""
 EST_STEP_S = 40.0
@@ -153,6 +158,7 @@ class TaskBuilder:
         ``taking_out``: the placed block at that cell comes out (`Worksite.removal`)."""
         current = self.state.stance[robot]
         blocked: list[Face] = []
+        searched = 0
         for stance in candidates:
             if taking_out is not None:
                 why = self.work.removal(stance, taking_out, grip)
@@ -170,7 +176,8 @@ class TaskBuilder:
             if isinstance(nav, str):
                 reasons[nav] += 1
                 blocked.append(stance)
-                if len(blocked) >= tries:
+                searched += not nav.startswith(NO_ROUTE)   # no carrying route: found without a search
+                if searched >= tries:
                     break
                 continue
             return stance, nav
@@ -275,7 +282,8 @@ class TaskBuilder:
         and its link). A division with such blocks follows an order searched for with their
         grips (`_hanging_order`), searched again whenever its next block cannot be set."""
         st = self.state
-        if all(st.solid(_below(c)) for c in queue) and not self._encloses(queue[-1]):
+        if all(st.solid(_below(c)) for c in queue) and not self._encloses(queue[-1]) \
+                and not self._walls_in(queue[-1]):
             return queue.pop()
         order = self._orders.get(robot)
         if not order or order[0] not in queue or not self._can_set(robot, order[0]):
@@ -291,10 +299,11 @@ class TaskBuilder:
         return cell
 
     def _can_set(self, robot: int, cell: Cell) -> bool:
-        """A block resting on another that encloses nothing, or one over open space against a side
-        with its opposite free, from a ranked stance that grips it, that encloses nothing."""
+        """A block resting on another that encloses nothing and walls nothing in (`_walls_in`), or
+        one over open space against a side with its opposite free, from a ranked stance that grips
+        it, that encloses nothing."""
         if self.state.solid(_below(cell)):
-            return not self._encloses(cell)
+            return not self._encloses(cell) and not self._walls_in(cell)
         return bool(self.state.attach_faces(cell)) and not self._encloses(cell) and self._grips(robot, cell)
 
     def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
@@ -354,6 +363,38 @@ class TaskBuilder:
         """Some ranked stance of ``robot`` grips a block set into ``cell`` now (no walk checked)."""
         stances = self._ranked(robot, cell)
         return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell) for f in stances)
+
+    def _walls_in(self, cell: Cell) -> bool:
+        """Would a block at ``cell`` take away every stance a robot carrying a block from a feed
+        could reach for some other block of the layer still to build? Raising a column cuts the
+        steps to neighbours more than `carry_climb` below its new top, so a layer's first blocks
+        can wall in its last; such a block goes later (it is often the step up to the others)."""
+        st, fl = self.state, self.state.floor
+        climb = carry_climb(self.work.geometry)
+        i, j = cell[0] - fl.x0, cell[1] - fl.y0
+        old, new = int(st.heights[i, j]), max(int(st.heights[i, j]), cell[2] + 1)
+        steps = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                 if 0 <= i + di < fl.shape[0] and 0 <= j + dj < fl.shape[1]]
+        if not any(abs(st.heights[n] - old) <= climb < abs(st.heights[n] - new) for n in steps):
+            return False
+        others = [c for c in self.remaining if c != cell and c[2] == cell[2]]
+        raised = st.heights.copy()
+        raised[i, j] = new
+        return len(self._served(others, raised, climb)) < len(self._served(others, st.heights, climb))
+
+    def _served(self, cells: Sequence[Cell], heights, climb: int) -> list[Cell]:
+        """The ``cells`` with a stance a robot carrying a block from a feed reaches over the column
+        ``heights``: another column within 2 (Chebyshev) at least at the cell's plane, or beside it
+        at most one lower (the reach model of `planning.stairs`)."""
+        fl = self.state.floor
+        dist, _ = Surface(fl, heights, climb=climb).wavefront(list(self.state.feeds))
+        reached = np.isfinite(dist)
+
+        def stance(i: int, j: int, z: int) -> bool:
+            return any(0 <= i + a < fl.shape[0] and 0 <= j + b < fl.shape[1] and reached[i + a, j + b]
+                       and heights[i + a, j + b] >= z - (max(abs(a), abs(b)) == 1)
+                       for a in range(-2, 3) for b in range(-2, 3) if a or b)
+        return [c for c in cells if stance(c[0] - fl.x0, c[1] - fl.y0, c[2])]
 
     def _encloses(self, cell: Cell) -> bool:
         """Would a block at ``cell`` leave a block of the layer still to build over open space with

@@ -196,6 +196,19 @@ def test_a_deck_over_open_space_goes_in_an_order_that_leaves_each_block_a_grip(r
         assert when.get(held_from, k + 1) > k, t
 
 
+def test_a_layer_is_built_so_that_its_first_blocks_do_not_wall_in_its_last():
+    """Steps 3, 6, 9 and 9 high, two deep, with a tenth layer on the 9s: a robot carrying a block
+    climbs 3 at most, so the step up from the 6 must stay 9 until the rest of the tenth layer is
+    set (from a stance on the 10s, reached over it), and is set last. Planned without stairs."""
+    heights = {0: 3, 1: 6, 2: 10, 3: 10}
+    s = Structure.from_cells([(x, y, z) for x, h in heights.items() for y in range(2) for z in range(h)])
+    plan = plan_construction(s, 1, divisions="graph", name="wall")
+    replay(plan, s)
+    check_structure_of_plan(plan)
+    top = [t.cell for t in plan.tasks() if t.kind == "place" and t.purpose == "build" and t.cell[2] == 9]
+    assert top[-1][0] == 2 and top[0][0] == 3              # the step up (x = 2) goes last
+
+
 @pytest.mark.parametrize("name", ["arch", "temple"])
 def test_the_smac_code_robot_builds_them(name):
     """B = C = 2.143 L (the SMAC authors' robot code) reaches the pillar tops and the roof overhangs."""
