@@ -12,8 +12,8 @@ Plan-time feasibility: every stance is chosen among the ranked candidates of
 block (IK and collision for the grip the attachment needs) *and* that it can
 walk to with Face* (carrying the block where it carries one). A block that no
 candidate or hand-off can place raises `InfeasiblePlanError` naming the cell
-and the reasons, at plan time. Blocks over open space (set against a side)
-go in an order searched with those grip checks (`next_cell`).
+and the reasons, at plan time. Which block of a division goes next is
+`order.BlockOrder`'s (blocks over open space, walls that would shut others out).
 
 No relay over terraces (leave the block on a ledge, climb empty, pick it up
 again): a robot can set a block at most about 2 blocks above its stance but
@@ -25,19 +25,16 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Collection, Iterable, Mapping, Sequence
-from contextlib import contextmanager
-
-import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, NoPathError
 from ..kinematics.docking import Foot, direction_of
 from ..lattice import Cell, Face, manhattan
 from ..navigation.navigator import Navigation
-from ..navigation.surface import Surface
-from ..navigation.worksite import Worksite, carry_climb, top_face
+from ..navigation.worksite import Worksite, top_face
 from ..site import Column, Site
 from .ferry import FerryNetwork
+from .order import BlockOrder
 from .placement import StanceChooser
 from .reach import PlacementReach
 from .scaffold import PULLS
@@ -52,8 +49,6 @@ down while the receiver is on its way to the last, but the cells kept then wall 
 (pyramid-316 with 4 and 8 robots: no lean plan, `plan_construction` falls back to the brigade)."""
 NO_ROUTE = "walk: no carrying route"
 """How a walk refused over the column tops begins (`Worksite.walk`): no Face* search was made."""
-ORDER_NODES = 400
-"""States a search for the order of a division with blocks over open space visits at most."""
 EST_STEP_S = 40.0
 """Plan-time estimate of an inching step (paper §V-B), for the order blocks are fed in."""
 EST_HANDLING_S = 35.0
@@ -82,7 +77,7 @@ class TaskBuilder:
         self.total = len(blueprint)
         self.refilled: dict[Column, Cell] = {}                # feed -> the operator's next block, set down
         self._lean: dict[int, dict[int, list[Column]]] = {}   # feeder -> receiver -> its hand-off columns
-        self._orders: dict[int, list[Cell]] = {}              # robot -> its division's searched order
+        self.order = BlockOrder(self)                         # which block of a division goes next
         self._kept: set[Cell] = set()                         # their cells, planned as if a block lay there
         self.clock: dict[int, float] = {r: 0.0 for r in range(site.robots)}   # estimated time each is done (s)
         self._cell_clock: dict[Cell, float] = {}              # estimated time a cell's last pick/place ends
@@ -98,12 +93,13 @@ class TaskBuilder:
         self.homes = dict(homes)
         self.pivots = {(c[0], c[1]) for _, c in self.homes.values()}
         self._lean.clear()
-        self._orders.clear()
+        self.order.reset()
         for cell in list(self._kept):
             self._unkeep(cell)
 
     # ---- feasibility ---------------------------------------------------------
-    def _ranked(self, robot: int, target: Cell, avoid: Collection[Column] = ()) -> list[Face]:
+    def ranked(self, robot: int, target: Cell, avoid: Collection[Column] = ()) -> list[Face]:
+        """Stances for ``robot`` to work on ``target`` from, best first (`StanceChooser.ranked`)."""
         home = self.homes.get(self.claim.get(robot, -1))
         cells, centre = home if home is not None else (frozenset(), None)
         return self.stances.ranked(robot, target, home=cells, home_centre=centre, remaining=self.remaining,
@@ -217,7 +213,7 @@ class TaskBuilder:
         if park:
             candidates = self.stances.nearest(robot, target, avoid=avoid, remaining=self.remaining, park=True)
         else:
-            candidates = self._ranked(robot, target, avoid)
+            candidates = self.ranked(robot, target, avoid)
         found = self._reach(robot, candidates, None, False, Counter(), tries=WALK_TRIES)
         if found is None:
             col = self._column(robot)
@@ -265,156 +261,11 @@ class TaskBuilder:
         return None
 
     def _pick_stance(self, robot: int, cell: Cell, reasons: Counter) -> tuple[Face, Navigation | None] | None:
-        return self._reach(robot, self._ranked(robot, cell), top_face(cell), False, reasons)
+        return self._reach(robot, self.ranked(robot, cell), top_face(cell), False, reasons)
 
     def _place_stance(self, robot: int, cell: Cell, attach: Face, reasons: Counter
                       ) -> tuple[Face, Navigation | None] | None:
-        return self._reach(robot, self._ranked(robot, cell), attach, True, reasons)
-
-    def next_cell(self, robot: int, queue: list[Cell], *, wait: bool = True) -> Cell | None:
-        """Pop the cell ``robot`` builds next from ``queue`` (a division's placement order,
-        reversed), or None when it should wait for other divisions (``wait=False``: the first
-        queued cell with a block beside it instead, whose placement then says why it fails).
-
-        A block over open space is set against a side and held by the face opposite (paper
-        §III-C), so whether and from where it can be set depends on what stands around it, and
-        blocks set earlier may take that away (a gap two cells wide leaves no room for the foot
-        and its link). A division with such blocks follows an order searched for with their
-        grips (`_hanging_order`), searched again whenever its next block cannot be set."""
-        st = self.state
-        if all(st.solid(_below(c)) for c in queue) and not self._encloses(queue[-1]) \
-                and not self._walls_in(queue[-1]):
-            return queue.pop()
-        order = self._orders.get(robot)
-        if not order or order[0] not in queue or not self._can_set(robot, order[0]):
-            order = self._orders[robot] = self._hanging_order(robot, queue)
-        if order:
-            cell = order.pop(0)
-        elif wait:
-            return None
-        else:
-            cell = next((c for c in reversed(queue) if self.state.attach_faces(c)),
-                        next((c for c in reversed(queue) if self.state.attach_faces(c, gripped=False)), queue[-1]))
-        queue.remove(cell)
-        return cell
-
-    def _can_set(self, robot: int, cell: Cell) -> bool:
-        """A block resting on another that encloses nothing and walls nothing in (`_walls_in`), or
-        one over open space against a side with its opposite free, from a ranked stance that grips
-        it, that encloses nothing."""
-        if self.state.solid(_below(cell)):
-            return not self._encloses(cell) and not self._walls_in(cell)
-        return bool(self.state.attach_faces(cell)) and not self._encloses(cell) and self._grips(robot, cell)
-
-    def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
-        """An order for the cells of ``queue`` in which each can be set when its turn comes
-        (`_can_set`, with the ones before it in place): depth first, blocks over open space
-        first (blocks set later may take their grips away), then queue order, at most
-        `ORDER_NODES` states; the longest prefix found when there is none."""
-        todo = list(reversed(queue))
-        path: list[Cell] = []
-        best: list[Cell] = []
-        failed: set[frozenset[Cell]] = set()
-        nodes = 0
-
-        def search() -> bool:
-            nonlocal best, nodes
-            if len(path) > len(best):
-                best = list(path)
-            left = frozenset(c for c in todo if c not in path)
-            if not left:
-                return True
-            if left in failed or nodes >= ORDER_NODES:
-                return False
-            nodes += 1
-            for cell in sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c))):
-                if not self._can_set(robot, cell):
-                    continue
-                path.append(cell)
-                with self._supposing(cell):
-                    if search():
-                        return True
-                path.pop()
-            failed.add(left)
-            return False
-
-        search()
-        return best
-
-    @contextmanager
-    def _supposing(self, cell: Cell):
-        """The plan's state as if a block were built at ``cell`` (for searching orders)."""
-        st = self.state
-        i, j = cell[0] - st.floor.x0, cell[1] - st.floor.y0
-        height = int(st.heights[i, j])
-        st.built.add(cell)
-        st.heights[i, j] = max(height, cell[2] + 1)
-        self.remaining.discard(cell)
-        self.work.add(cell)
-        try:
-            yield
-        finally:
-            self.work.remove(cell)
-            self.remaining.add(cell)
-            st.built.discard(cell)
-            st.heights[i, j] = height
-
-    def _grips(self, robot: int, cell: Cell) -> bool:
-        """Some ranked stance of ``robot`` grips a block set into ``cell`` now (no walk checked)."""
-        stances = self._ranked(robot, cell)
-        return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell) for f in stances)
-
-    def _walls_in(self, cell: Cell) -> bool:
-        """Would a block at ``cell`` take away every stance a robot carrying a block from a feed
-        could reach for some other block of the layer still to build? Raising a column cuts the
-        steps to neighbours more than `carry_climb` below its new top, so a layer's first blocks
-        can wall in its last; such a block goes later (it is often the step up to the others)."""
-        st, fl = self.state, self.state.floor
-        climb = carry_climb(self.work.geometry)
-        i, j = cell[0] - fl.x0, cell[1] - fl.y0
-        old, new = int(st.heights[i, j]), max(int(st.heights[i, j]), cell[2] + 1)
-        steps = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                 if 0 <= i + di < fl.shape[0] and 0 <= j + dj < fl.shape[1]]
-        if not any(abs(st.heights[n] - old) <= climb < abs(st.heights[n] - new) for n in steps):
-            return False
-        others = [c for c in self.remaining if c != cell and c[2] == cell[2]]
-        raised = st.heights.copy()
-        raised[i, j] = new
-        return len(self._served(others, raised, climb)) < len(self._served(others, st.heights, climb))
-
-    def _served(self, cells: Sequence[Cell], heights, climb: int) -> list[Cell]:
-        """The ``cells`` with a stance a robot carrying a block from a feed reaches over the column
-        ``heights``: another column within 2 (Chebyshev) at least at the cell's plane, or beside it
-        at most one lower (the reach model of `planning.stairs`)."""
-        fl = self.state.floor
-        dist, _ = Surface(fl, heights, climb=climb).wavefront(list(self.state.feeds))
-        reached = np.isfinite(dist)
-
-        def stance(i: int, j: int, z: int) -> bool:
-            return any(0 <= i + a < fl.shape[0] and 0 <= j + b < fl.shape[1] and reached[i + a, j + b]
-                       and heights[i + a, j + b] >= z - (max(abs(a), abs(b)) == 1)
-                       for a in range(-2, 3) for b in range(-2, 3) if a or b)
-        return [c for c in cells if stance(c[0] - fl.x0, c[1] - fl.y0, c[2])]
-
-    def _encloses(self, cell: Cell) -> bool:
-        """Would a block at ``cell`` leave a block of the layer still to build over open space with
-        no way to be set? Such a block needs a side against a block that is built or will be
-        (resting on one, or settable in turn) with the cell opposite free now."""
-        st = self.state
-        if not any(n in self.remaining and not st.solid(_below(n)) for n in _beside(cell)):
-            return False
-        hanging = {c for c in self.remaining if c != cell and not st.solid(_below(c))}
-        st.built.add(cell)
-        try:
-            holds = st.built | {c for c in self.remaining if c != cell and c not in hanging}
-            frontier = True
-            while frontier:     # grow what can be set, until nothing more can
-                frontier = {c for c in hanging if any(n in holds and not st.occupied(o) for n, o in _sides(c))}
-                holds |= frontier
-                hanging -= frontier
-            return any(n in hanging for n in _beside(cell))
-        finally:
-            st.built.discard(cell)
+        return self._reach(robot, self.ranked(robot, cell), attach, True, reasons)
 
     def pick(self, robot: int, cell: Cell, purpose: str, block: int,
              found: tuple[Face, Navigation | None] | None = None) -> None:
@@ -498,7 +349,7 @@ class TaskBuilder:
         if self.state.height(col) == cell[2] + 1:
             self._clear_column(col)
         reasons: Counter = Counter()
-        stances = [f for f in self._ranked(robot, cell) if f.cell != cell]
+        stances = [f for f in self.ranked(robot, cell) if f.cell != cell]
         pulls = [pull] + [d for d in PULLS if d != pull]
         for d in pulls:
             if self.state.occupied((cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])):
@@ -518,7 +369,7 @@ class TaskBuilder:
         feed = min(self.site.feeds, key=lambda f: (manhattan((*f, 0), (*cell[:2], 0)), f))
         at = (feed[0], feed[1], self.state.height(feed))
         drop = top_face((at[0], at[1], at[2] - 1))
-        found = self._reach(robot, self._ranked(robot, at), drop, True, reasons) \
+        found = self._reach(robot, self.ranked(robot, at), drop, True, reasons) \
             or self._taken_stance(robot, drop, reasons)
         if found is None:
             raise InfeasiblePlanError(f"scaffold block from {list(cell)}: robot {robot} can carry it to no stance "
@@ -582,7 +433,7 @@ class TaskBuilder:
             self._unkeep(hand)
             take = None
             if self.work.grip(here, top_face((hand[0], hand[1], hand[2] - 1)), holding=True) is None:
-                take = self._reach(receiver, self._ranked(receiver, hand), top_face(hand), False, Counter(),
+                take = self._reach(receiver, self.ranked(receiver, hand), top_face(hand), False, Counter(),
                                    tries=1, make_way=False)
             if take is not None and take[0] != here and self._carries_on(receiver, take, target):
                 self._keep_lean(carrier, receiver, hand[:2])
@@ -607,7 +458,7 @@ class TaskBuilder:
             self.feet[robot] = nav.path.steps[-1].moving_foot
         self.holding[robot] = -1
         try:
-            found = self._reach(robot, self._ranked(robot, target), attach, True, Counter(), make_way=False)
+            found = self._reach(robot, self.ranked(robot, target), attach, True, Counter(), make_way=False)
             return found is not None
         finally:
             del self.holding[robot]
@@ -634,10 +485,10 @@ class TaskBuilder:
             if k >= WALK_TRIES:
                 return False
             below = top_face((hand[0], hand[1], hand[2] - 1))
-            drop = self._reach(carrier, self._ranked(carrier, hand), below, True, Counter(), tries=1)
+            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1)
             if drop is None:
                 continue
-            take = self._reach(receiver, self._ranked(receiver, hand), top_face(hand), False, Counter(), tries=1)
+            take = self._reach(receiver, self.ranked(receiver, hand), top_face(hand), False, Counter(), tries=1)
             if take is None or take[0] == drop[0]:
                 continue
             self.place(carrier, hand, "handoff", block, found=drop)
@@ -686,21 +537,6 @@ def spanned(a: Cell, b: Cell) -> Iterable[Column]:
     for x in range(min(a[0], b[0]), max(a[0], b[0]) + 1):
         for y in range(min(a[1], b[1]), max(a[1], b[1]) + 1):
             yield x, y
-
-
-def _below(cell: Cell) -> Cell:
-    return cell[0], cell[1], cell[2] - 1
-
-
-def _beside(cell: Cell) -> list[Cell]:
-    x, y, z = cell
-    return [(x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z)]
-
-
-def _sides(cell: Cell) -> list[tuple[Cell, Cell]]:
-    """(neighbour, opposite neighbour) pairs of ``cell`` in its layer."""
-    a, b, c, d = _beside(cell)
-    return [(a, b), (b, a), (c, d), (d, c)]
 
 
 def _short(exc: Exception) -> str:

@@ -494,14 +494,14 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
                 live.sort(key=lambda i: builder.clock[staffed[i]])
             fed = False        # otherwise round-robin, one block per division, queue order
             for i in live:
-                cell = builder.next_cell(staffed[i], queues[i])
+                cell = builder.order.next_cell(staffed[i], queues[i])
                 if cell is not None:
                     feed(i, cell)
                     fed = True
                     if builder.lean:
                         break
             if not fed:        # no division can set a block now: the next one's placement says why
-                feed(live[0], builder.next_cell(staffed[live[0]], queues[live[0]], wait=False))
+                feed(live[0], builder.order.next_cell(staffed[live[0]], queues[live[0]], wait=False))
         for i in rnd.divisions:
             done[i] = (tuple(laid[i]), rnd.index, staffed[i])
         waiting = [q for q in waiting if q.id not in staffed]

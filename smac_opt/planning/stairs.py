@@ -129,7 +129,7 @@ class _Window:
             served = layer & (ndimage.maximum_filter(reached & (tops >= z), footprint=around, mode="constant")
                               | ndimage.maximum_filter(reached & (tops >= z - 1), footprint=beside, mode="constant"))
             while True:                 # robots stand on the layer's blocks to set the next ones
-                more = layer & ndimage.maximum_filter(served, footprint=around, mode="constant")
+                more = served | layer & ndimage.maximum_filter(served, footprint=around, mode="constant")
                 if (more == served).all():
                     break
                 served = more

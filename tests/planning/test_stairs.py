@@ -105,6 +105,17 @@ def test_a_pillar_gets_a_landing_level_with_it():
     assert len(stairs) <= 2 * 4 + 2                    # the landing and one step up to it (4 > climb 3)
 
 
+@pytest.mark.parametrize("step", [3, 1])
+def test_two_pillars_in_reach_of_each_other_get_stairs(step):
+    """Columns 3, 10, 9 and 4 high, the tall two 2 columns apart (corpus pillar-56): a block of
+    one is served from a stance on the other. The served set once swung between the two forever."""
+    heights = {(0, 0): 3, (0, 4): 10, (2, 2): 9, (4, 4): 4}
+    s = Structure.from_cells([(x, y, z) for (x, y), h in heights.items() for z in range(h)])
+    stairs = stairs_for(s, climb=3, step=step)
+    assert stairs and not _unserved(set(s.cells) | stairs)
+    assert is_achievable(Structure.from_cells(set(s.cells) | stairs))
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.integers(1, 3), st.integers(1, 13), st.sampled_from([1, 2, 3]))
 def test_after_stairs_every_layer_is_served(side, height, step):

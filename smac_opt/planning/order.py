@@ -1,0 +1,213 @@
+"""`BlockOrder`: which block of a division goes next, checked with the real kinematics.
+
+Blocks resting on another (or the floor) go in the division's spiral order
+(`placement.placement_order`), two rules aside:
+
+* a block over open space is set against a side and held by the face
+  opposite (paper §III-C), so whether and from where it can be set depends
+  on what stands around it, and blocks set earlier may take that away: a gap
+  two cells wide leaves no room for the foot and its link, and a block with
+  a block on every side it could go against is enclosed. A division with such
+  blocks follows an order searched for with their grips (IK and collision
+  from the ranked stances, no walk), depth first;
+* a layer's first blocks can wall in its last: raising a column cuts the
+  step up from a neighbour more than `carry_climb` below its new top, so a
+  block that would leave another of its layer with no stance a robot carrying
+  a block from a feed reaches goes later.
+
+Measured (paper robot): the bridge's deck is built without temporary blocks
+(falsework before); a wall 3, 6, 9, 10 high without stairs. The temple's roof
+is not: a depth-first search over its orders (20,000 states) found none whose
+every block a column-top stance grips; its last blocks need a side-face stance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..lattice import Cell
+from ..navigation.surface import Surface
+from ..navigation.worksite import carry_climb
+
+if TYPE_CHECKING:
+    from .builder import TaskBuilder
+
+ORDER_NODES = 400
+"""States a search for the order of a division with blocks over open space visits at most."""
+
+
+class BlockOrder:
+    """The next block for each robot's division (module docstring); one per `TaskBuilder`."""
+
+    def __init__(self, builder: TaskBuilder):
+        self.builder = builder
+        self.state = builder.state
+        self.work = builder.work
+        self._searched: dict[int, list[Cell]] = {}            # robot -> its division's searched order
+
+    def reset(self) -> None:
+        """A new round: every division's order is searched again when needed."""
+        self._searched.clear()
+
+    def next_cell(self, robot: int, queue: list[Cell], *, wait: bool = True) -> Cell | None:
+        """Pop the cell ``robot`` builds next from ``queue`` (a division's placement order,
+        reversed), or None when it should wait for other divisions (``wait=False``: the first
+        queued cell with a block beside it instead, whose placement then says why it fails).
+        The next queued block, unless it is over open space or would enclose or wall in another
+        (module docstring); then the division's order is searched (`_hanging_order`), and again
+        whenever its next block cannot be set."""
+        st = self.state
+        if all(st.solid(_below(c)) for c in queue) and not self._encloses(queue[-1]) \
+                and not self._walls_in(queue[-1]):
+            return queue.pop()
+        order = self._searched.get(robot)
+        if not order or order[0] not in queue or not self._can_set(robot, order[0]):
+            order = self._searched[robot] = self._hanging_order(robot, queue)
+        if order:
+            cell = order.pop(0)
+        elif wait:
+            return None
+        else:
+            st = self.state
+            cell = next((c for c in reversed(queue) if st.attach_faces(c)),
+                        next((c for c in reversed(queue) if st.attach_faces(c, gripped=False)), queue[-1]))
+        queue.remove(cell)
+        return cell
+
+    def _can_set(self, robot: int, cell: Cell) -> bool:
+        """A block resting on another that walls nothing in (`_walls_in`), or one over open space
+        against a side with its opposite free; either encloses nothing and has a ranked stance that
+        grips it."""
+        if self.state.solid(_below(cell)):
+            return not self._encloses(cell) and not self._walls_in(cell) and self._grips(robot, cell)
+        return bool(self.state.attach_faces(cell)) and not self._encloses(cell) and self._grips(robot, cell)
+
+    def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
+        """An order for the cells of ``queue`` in which each can be set when its turn comes
+        (`_can_set`, with the ones before it in place): depth first, blocks over open space
+        first (blocks set later may take their grips away), then queue order, at most
+        `ORDER_NODES` states; the longest prefix found when there is none."""
+        todo = list(reversed(queue))
+        path: list[Cell] = []
+        best: list[Cell] = []
+        failed: set[frozenset[Cell]] = set()
+        nodes = 0
+
+        def search() -> bool:
+            nonlocal best, nodes
+            if len(path) > len(best):
+                best = list(path)
+            left = frozenset(c for c in todo if c not in path)
+            if not left:
+                return True
+            if left in failed or nodes >= ORDER_NODES:
+                return False
+            nodes += 1
+            for cell in sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c))):
+                if not self._can_set(robot, cell):
+                    continue
+                path.append(cell)
+                with self._supposing(cell):
+                    if search():
+                        return True
+                path.pop()
+            failed.add(left)
+            return False
+
+        search()
+        return best
+
+    @contextmanager
+    def _supposing(self, cell: Cell):
+        """The plan's state as if a block were built at ``cell`` (for searching orders)."""
+        st = self.state
+        i, j = cell[0] - st.floor.x0, cell[1] - st.floor.y0
+        height = int(st.heights[i, j])
+        st.built.add(cell)
+        st.heights[i, j] = max(height, cell[2] + 1)
+        self.builder.remaining.discard(cell)
+        self.work.add(cell)
+        try:
+            yield
+        finally:
+            self.work.remove(cell)
+            self.builder.remaining.add(cell)
+            st.built.discard(cell)
+            st.heights[i, j] = height
+
+    def _grips(self, robot: int, cell: Cell) -> bool:
+        """Some ranked stance of ``robot`` grips a block set into ``cell`` now (no walk checked)."""
+        stances = self.builder.ranked(robot, cell)
+        return any(self.work.grip(f, a, holding=True) is None
+                   for a in self.state.attach_faces(cell) for f in stances)
+
+    def _walls_in(self, cell: Cell) -> bool:
+        """Would a block at ``cell`` take away every stance a robot carrying a block from a feed
+        could reach for some other block of the layer still to build? Raising a column cuts the
+        steps to neighbours more than `carry_climb` below its new top, so a layer's first blocks
+        can wall in its last; such a block goes later (it is often the step up to the others)."""
+        st, fl = self.state, self.state.floor
+        climb = carry_climb(self.work.geometry)
+        i, j = cell[0] - fl.x0, cell[1] - fl.y0
+        old, new = int(st.heights[i, j]), max(int(st.heights[i, j]), cell[2] + 1)
+        steps = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                 if 0 <= i + di < fl.shape[0] and 0 <= j + dj < fl.shape[1]]
+        if not any(abs(st.heights[n] - old) <= climb < abs(st.heights[n] - new) for n in steps):
+            return False
+        others = [c for c in self.builder.remaining if c != cell and c[2] == cell[2]]
+        raised = st.heights.copy()
+        raised[i, j] = new
+        return len(self._served(others, raised, climb)) < len(self._served(others, st.heights, climb))
+
+    def _served(self, cells: Sequence[Cell], heights, climb: int) -> list[Cell]:
+        """The ``cells`` with a stance a robot carrying a block from a feed reaches over the column
+        ``heights``: another column within 2 (Chebyshev) at least at the cell's plane, or beside it
+        at most one lower (the reach model of `planning.stairs`)."""
+        fl = self.state.floor
+        dist, _ = Surface(fl, heights, climb=climb).wavefront(list(self.state.feeds))
+        reached = np.isfinite(dist)
+
+        def stance(i: int, j: int, z: int) -> bool:
+            return any(0 <= i + a < fl.shape[0] and 0 <= j + b < fl.shape[1] and reached[i + a, j + b]
+                       and heights[i + a, j + b] >= z - (max(abs(a), abs(b)) == 1)
+                       for a in range(-2, 3) for b in range(-2, 3) if a or b)
+        return [c for c in cells if stance(c[0] - fl.x0, c[1] - fl.y0, c[2])]
+
+    def _encloses(self, cell: Cell) -> bool:
+        """Would a block at ``cell`` leave a block of the layer still to build over open space with
+        no way to be set? Such a block needs a side against a block that is built or will be
+        (resting on one, or settable in turn) with the cell opposite free now."""
+        st = self.state
+        if not any(n in self.builder.remaining and not st.solid(_below(n)) for n in _beside(cell)):
+            return False
+        hanging = {c for c in self.builder.remaining if c != cell and not st.solid(_below(c))}
+        st.built.add(cell)
+        try:
+            holds = st.built | {c for c in self.builder.remaining if c != cell and c not in hanging}
+            frontier = True
+            while frontier:     # grow what can be set, until nothing more can
+                frontier = {c for c in hanging if any(n in holds and not st.occupied(o) for n, o in _sides(c))}
+                holds |= frontier
+                hanging -= frontier
+            return any(n in hanging for n in _beside(cell))
+        finally:
+            st.built.discard(cell)
+
+
+def _below(cell: Cell) -> Cell:
+    return cell[0], cell[1], cell[2] - 1
+
+
+def _beside(cell: Cell) -> list[Cell]:
+    x, y, z = cell
+    return [(x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z)]
+
+
+def _sides(cell: Cell) -> list[tuple[Cell, Cell]]:
+    """(neighbour, opposite neighbour) pairs of ``cell`` in its layer."""
+    a, b, c, d = _beside(cell)
+    return [(a, b), (b, a), (c, d), (d, c)]
