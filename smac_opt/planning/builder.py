@@ -314,11 +314,10 @@ class TaskBuilder:
         self._clear_column((cell[0], cell[1]))
         attaches = self.state.attach_faces(cell)
         if not attaches:
-            if not self.state.attach_faces(cell, gripped=False):
-                raise RuntimeError(f"planner bug: block {block} at {cell} would be unsupported")
-            raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): enclosed in its layer, every "
-                                      f"block it could be set against has a block opposite it, where the foot "
-                                      f"would hold it", [cell])
+            why = ("enclosed in its layer, every block it could be set against has a block opposite it, where "
+                   "the foot would hold it") if self.state.attach_faces(cell, gripped=False) else \
+                "nothing below or beside it stands yet, and no other block of its layer can be set first"
+            raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): {why}", [cell])
         reasons: Counter = Counter()
         for attach in attaches:       # a block over open space may go against any side with its opposite free
             found = found or self._place_stance(robot, cell, attach, reasons) \
