@@ -319,11 +319,12 @@ class TaskBuilder:
                 "nothing below or beside it stands yet, and no other block of its layer can be set first"
             raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): {why}", [cell])
         reasons: Counter = Counter()
-        for attach in attaches:       # a block over open space may go against any side with its opposite free
-            found = found or self._place_stance(robot, cell, attach, reasons) \
-                or self._taken_stance(robot, attach, reasons)
-            if found is not None:
-                break
+        attach = attaches[0]
+        if found is None:
+            for attach in attaches:   # a block over open space may go against any side with its opposite free
+                found = self._place_stance(robot, cell, attach, reasons) or self._taken_stance(robot, attach, reasons)
+                if found is not None:
+                    break
         if found is None:
             raise InfeasiblePlanError(f"block {block} at {list(cell)} (layer {cell[2]}): robot {robot} can carry "
                                       f"it to no stance that grips it ({_reasons(reasons)})", [cell])

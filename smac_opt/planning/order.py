@@ -32,6 +32,7 @@ import numpy as np
 from ..lattice import Cell
 from ..navigation.surface import Surface
 from ..navigation.worksite import carry_climb
+from .placement import beside
 
 if TYPE_CHECKING:
     from .builder import TaskBuilder
@@ -53,10 +54,9 @@ class BlockOrder:
         """A new round: every division's order is searched again when needed."""
         self._searched.clear()
 
-    def next_cell(self, robot: int, queue: list[Cell], *, wait: bool = True) -> Cell | None:
+    def next_cell(self, robot: int, queue: list[Cell]) -> Cell | None:
         """Pop the cell ``robot`` builds next from ``queue`` (a division's placement order,
-        reversed), or None when it should wait for other divisions (``wait=False``: the first
-        queued cell with a block beside it instead, whose placement then says why it fails).
+        reversed), or None when it should wait for other divisions (`forced` then picks one).
         The next queued block, unless it is over open space or would enclose or wall in another
         (module docstring); then the division's order is searched (`_hanging_order`), and again
         whenever its next block cannot be set."""
@@ -67,14 +67,19 @@ class BlockOrder:
         order = self._searched.get(robot)
         if not order or order[0] not in queue or not self._can_set(robot, order[0]):
             order = self._searched[robot] = self._hanging_order(robot, queue)
-        if order:
-            cell = order.pop(0)
-        elif wait:
+        if not order:
             return None
-        else:
-            st = self.state
-            cell = next((c for c in reversed(queue) if st.attach_faces(c)),
-                        next((c for c in reversed(queue) if st.attach_faces(c, gripped=False)), queue[-1]))
+        cell = order.pop(0)
+        queue.remove(cell)
+        return cell
+
+    def forced(self, queue: list[Cell]) -> Cell:
+        """Pop a cell of ``queue`` when no division can set one now: the first queued cell with a
+        free side against a block, else with a block beside it, else the next; its placement then
+        says why it cannot be set."""
+        st = self.state
+        cell = next((c for c in reversed(queue) if st.attach_faces(c)),
+                    next((c for c in reversed(queue) if st.attach_faces(c, gripped=False)), queue[-1]))
         queue.remove(cell)
         return cell
 
@@ -101,7 +106,7 @@ class BlockOrder:
             nonlocal best, nodes
             if len(path) > len(best):
                 best = list(path)
-            left = frozenset(c for c in todo if c not in path)
+            left = frozenset(todo).difference(path)
             if not left:
                 return True
             if left in failed or nodes >= ORDER_NODES:
@@ -182,7 +187,7 @@ class BlockOrder:
         no way to be set? Such a block needs a side against a block that is built or will be
         (resting on one, or settable in turn) with the cell opposite free now."""
         st = self.state
-        if not any(n in self.builder.remaining and not st.solid(_below(n)) for n in _beside(cell)):
+        if not any(n in self.builder.remaining and not st.solid(_below(n)) for n in beside(cell)):
             return False
         hanging = {c for c in self.builder.remaining if c != cell and not st.solid(_below(c))}
         st.built.add(cell)
@@ -193,7 +198,7 @@ class BlockOrder:
                 frontier = {c for c in hanging if any(n in holds and not st.occupied(o) for n, o in _sides(c))}
                 holds |= frontier
                 hanging -= frontier
-            return any(n in hanging for n in _beside(cell))
+            return any(n in hanging for n in beside(cell))
         finally:
             st.built.discard(cell)
 
@@ -202,12 +207,7 @@ def _below(cell: Cell) -> Cell:
     return cell[0], cell[1], cell[2] - 1
 
 
-def _beside(cell: Cell) -> list[Cell]:
-    x, y, z = cell
-    return [(x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z)]
-
-
 def _sides(cell: Cell) -> list[tuple[Cell, Cell]]:
     """(neighbour, opposite neighbour) pairs of ``cell`` in its layer."""
-    a, b, c, d = _beside(cell)
+    a, b, c, d = beside(cell)           # +x, -x, +y, -y
     return [(a, b), (b, a), (c, d), (d, c)]

@@ -43,7 +43,8 @@ def spiral_key(cell: Cell, centre: Cell) -> tuple[int, float, int, int]:
 _STEPS = tuple((d.vector[0], d.vector[1]) for d in LATERAL)
 
 
-def _beside(cell: Cell) -> list[Cell]:
+def beside(cell: Cell) -> list[Cell]:
+    """The four neighbours of ``cell`` in its layer, in `LATERAL` order (+x, -x, +y, -y)."""
     x, y, z = cell
     return [(x + dx, y + dy, z) for dx, dy in _STEPS]
 
@@ -51,7 +52,7 @@ def _beside(cell: Cell) -> list[Cell]:
 def _supported(cell: Cell, built: Collection[Cell], placed: Collection[Cell]) -> bool:
     if cell[2] == 0 or (cell[0], cell[1], cell[2] - 1) in built:
         return True
-    return any(n in placed or n in built for n in _beside(cell))
+    return any(n in placed or n in built for n in beside(cell))
 
 
 def placement_order(cells: Iterable[Cell], centre: Cell, built: Collection[Cell]) -> tuple[Cell, ...]:
@@ -70,7 +71,7 @@ def placement_order(cells: Iterable[Cell], centre: Cell, built: Collection[Cell]
         _, c = heapq.heappop(heap)
         out.append(c)
         placed.add(c)
-        for n in _beside(c):
+        for n in beside(c):
             if n in todo and n not in queued:
                 queued.add(n)
                 heapq.heappush(heap, (spiral_key(n, centre), n))

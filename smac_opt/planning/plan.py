@@ -501,7 +501,7 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
                     if builder.lean:
                         break
             if not fed:        # no division can set a block now: the next one's placement says why
-                feed(live[0], builder.order.next_cell(staffed[live[0]], queues[live[0]], wait=False))
+                feed(live[0], builder.order.forced(queues[live[0]]))
         for i in rnd.divisions:
             done[i] = (tuple(laid[i]), rnd.index, staffed[i])
         waiting = [q for q in waiting if q.id not in staffed]
