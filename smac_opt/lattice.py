@@ -83,10 +83,10 @@ DIRECTIONS: tuple[Direction, ...] = tuple(Direction)
 LATERAL: tuple[Direction, ...] = (Direction.PX, Direction.NX, Direction.PY, Direction.NY)
 
 
-def offset(cell: Cell, direction: Direction) -> Cell:
-    """The cell next to ``cell`` across its face in ``direction``."""
+def offset(cell: Cell, direction: Direction, k: int = 1) -> Cell:
+    """The cell ``k`` cells from ``cell`` in ``direction`` (the next one across its face by default)."""
     dx, dy, dz = direction.vector
-    return (cell[0] + dx, cell[1] + dy, cell[2] + dz)
+    return (cell[0] + k * dx, cell[1] + k * dy, cell[2] + k * dz)
 
 
 def manhattan(a: Cell, b: Cell) -> int:

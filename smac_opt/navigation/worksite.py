@@ -53,6 +53,10 @@ LEG_EXPANSIONS = 1_500
 """Face* expansions of one leg of a long walk."""
 LEG_COLUMNS = 3
 """Columns between the waypoints of a long walk."""
+LAST_LEG_RETRIES = 2
+"""Times the last leg of a long walk is searched again from an earlier leg's start before the walk
+fails (each a search of up to `WALK_EXPANSIONS`: a walk the structure does not allow, to a roof
+say, took 50 s with no limit)."""
 
 
 class Worksite:
@@ -143,7 +147,7 @@ class Worksite:
         points = self._waypoints(start, goal, carry_foot is not None, blocked)
         legs: list[Navigation] = []
         states = [(start, start_foot, start_source)]        # where each leg starts
-        i = 0
+        i = backs = 0
         while i < len(points):
             here, foot, source = states[-1]
             last = i == len(points) - 1
@@ -155,10 +159,11 @@ class Worksite:
                 if not last:
                     i += 1          # skip a waypoint that does not work: the next leg is longer
                     continue
-                if not legs:
+                if not legs or backs >= LAST_LEG_RETRIES:
                     raise
                 legs.pop()          # a leg may end where the next cannot lift off: go from its start
                 states.pop()
+                backs += 1
                 continue
             legs.append(leg)
             steps = leg.path.steps

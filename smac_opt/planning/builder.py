@@ -8,9 +8,11 @@ staffed divisions, the build placement), moving any robot off a column
 before a block is set on it.
 
 Plan-time feasibility: every stance is chosen among the ranked candidates of
-`StanceChooser` as the first one from which the robot can really grip the
-block (IK and collision for the grip the attachment needs) *and* that it can
-walk to with Face* (carrying the block where it carries one). A block that no
+`StanceChooser` (column tops, then, for a pick or placement no top will do,
+faces off the column tops: sides, undersides, tops under an overhang) as the
+first one from which the robot can really grip the block (IK and collision
+for the grip the attachment needs) *and* that it can walk to with Face*
+(carrying the block where it carries one). A block that no
 candidate or hand-off can place raises `InfeasiblePlanError` naming the cell
 and the reasons, at plan time. Which block of a division goes next is
 `order.BlockOrder`'s (blocks over open space, walls that would shut others out).
@@ -23,8 +25,9 @@ block onto is one it could have carried the block to.
 
 from __future__ import annotations
 
+import math
 from collections import Counter
-from collections.abc import Collection, Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, NoPathError
@@ -62,9 +65,10 @@ class TaskBuilder:
                  geometry: InchwormGeometry | None = None, *, seed: int = 0, lean: bool = False):
         self.site = site
         self.lean = lean                                      # lean feeding (`deliver`); False: the brigade
-        self.state = BuildState(site, blueprint)
-        self.stances = StanceChooser(self.state, reach)
         self.work = Worksite(site.floor, geometry, seed=seed)
+        g = self.work.geometry
+        self.state = BuildState(site, blueprint, clearance=math.ceil(max(g.a, g.d) / g.block_side - 1e-9))
+        self.stances = StanceChooser(self.state, reach)
         self.feet: dict[int, Foot] = {r: Foot.ONE for r in range(site.robots)}   # the anchored foot
         self.holding: dict[int, int] = {}                     # robot -> block in its gripper
         self.tasks: list[Task] = []
@@ -108,26 +112,24 @@ class TaskBuilder:
     def _walk(self, robot: int, stance: Face, make_way: bool = False) -> Navigation | str:
         """Face* for ``robot`` from where it stands to ``stance`` (other robots' stances blocked).
         A robot waits and works on its anchored foot alone, so every walk starts with a free foot.
-        ``make_way``: if only other robots are in the way, they step off its route first."""
+        ``make_way``: the walk with the other robots where they stand has failed; if only they are
+        in the way, they step off its route first."""
         others = {r: f for r, f in self.state.stance.items() if r != robot}
         foot = self.feet[robot]
         carry = foot.other if robot in self.holding else None
         here = self.state.stance[robot]
         try:
-            return self.work.walk(here, stance, start_foot=foot, occupied=others.values(), carry_foot=carry)
+            if make_way:
+                free = self.work.walk(here, stance, start_foot=foot, carry_foot=carry)
+            else:
+                return self.work.walk(here, stance, start_foot=foot, occupied=others.values(), carry_foot=carry)
         except NoPathError as exc:
-            why = f"walk: {_short(exc)}"
-        if not make_way:
-            return why
-        try:
-            free = self.work.walk(here, stance, start_foot=foot, carry_foot=carry)
-        except NoPathError:
-            return why
+            return f"walk: {_short(exc)}"
         route = {col for s in free.path.steps for col in spanned(s.anchor.cell, s.target.cell)}
         in_way = [r for r, f in others.items() if f.cell[:2] in route]
         if not in_way or any(r in self.holding for r in in_way) \
                 or not all(self._step_off(r, route) for r in in_way):
-            return why
+            return "walk: other robots in the way"
         others = [f for r, f in self.state.stance.items() if r != robot]
         try:
             return self.work.walk(here, stance, start_foot=foot, occupied=others, carry_foot=carry)
@@ -232,12 +234,14 @@ class TaskBuilder:
             self.move_toward(robot, (col[0], col[1], self.state.height(col)), "step-aside", avoid={col}, park=True)
 
     def _column(self, robot: int) -> Column:
-        c = self.state.stance[robot].cell
+        """The column ``robot``'s anchored foot is in."""
+        c = self.state.stance[robot].facing_cell
         return (c[0], c[1])
 
-    def _clear_column(self, column: Column) -> None:
-        """Step aside every robot standing on ``column`` before a block is set there."""
-        for r in self.state.standing_on(column):
+    def _clear(self, cell: Cell, robots: Iterable[int]) -> None:
+        """Step ``robots`` aside, off the column of ``cell``, before a block is set there or taken out."""
+        column = (cell[0], cell[1])
+        for r in robots:
             home = self.homes.get(self.claim.get(r, -1))
             target = (column[0], column[1], self.state.height(column)) if home is None else home[1]
             self.move_toward(r, target, "step-aside", avoid={column}, park=home is None)
@@ -260,12 +264,19 @@ class TaskBuilder:
                     return found
         return None
 
+    def candidates(self, robot: int, target: Cell, grip: Face, holding: bool) -> Iterator[Face]:
+        """`ranked` stances, then the faces off the column tops that may grip ``grip``
+        (`StanceChooser.off_top`, looked at only if no column top will do)."""
+        yield from self.ranked(robot, target)
+        yield from self.stances.off_top(robot, grip, holding=holding, remaining=self.remaining)
+
     def _pick_stance(self, robot: int, cell: Cell, reasons: Counter) -> tuple[Face, Navigation | None] | None:
-        return self._reach(robot, self.ranked(robot, cell), top_face(cell), False, reasons)
+        return self._reach(robot, self.candidates(robot, cell, top_face(cell), False), top_face(cell), False,
+                           reasons)
 
     def _place_stance(self, robot: int, cell: Cell, attach: Face, reasons: Counter
                       ) -> tuple[Face, Navigation | None] | None:
-        return self._reach(robot, self.ranked(robot, cell), attach, True, reasons)
+        return self._reach(robot, self.candidates(robot, cell, attach, True), attach, True, reasons)
 
     def pick(self, robot: int, cell: Cell, purpose: str, block: int,
              found: tuple[Face, Navigation | None] | None = None) -> None:
@@ -311,7 +322,7 @@ class TaskBuilder:
     def place(self, robot: int, cell: Cell, purpose: str, block: int,
               found: tuple[Face, Navigation | None] | None = None) -> None:
         """Set ``robot``'s block into ``cell`` from the first stance that grips it and can be reached."""
-        self._clear_column((cell[0], cell[1]))
+        self._clear(cell, self.state.in_the_way(cell))
         attaches = self.state.attach_faces(cell)
         if not attaches:
             why = ("enclosed in its layer, every block it could be set against has a block opposite it, where "
@@ -344,10 +355,8 @@ class TaskBuilder:
         and its cell empty (`Worksite.removal`)."""
         self.layer = cell[2]
         block = next(t.block for t in reversed(self.tasks) if t.kind == "place" and t.cell == cell)
-        col = (cell[0], cell[1])
         robot = min(self.state.stance, key=lambda r: (manhattan(self.state.stance[r].cell, cell), r))
-        if self.state.height(col) == cell[2] + 1:
-            self._clear_column(col)
+        self._clear(cell, self.state.robots_on(cell))
         reasons: Counter = Counter()
         stances = [f for f in self.ranked(robot, cell) if f.cell != cell]
         pulls = [pull] + [d for d in PULLS if d != pull]
@@ -383,10 +392,10 @@ class TaskBuilder:
         a feed, a division's pivot column, or a face a robot stands on."""
         st = self.state
         for col in ferry.handoff_candidates(u, s):
-            if col in st.feeds or col in self.pivots or st.standing_on(col):
+            if col in st.feeds or col in self.pivots:
                 continue
             cell = (col[0], col[1], st.height(col))
-            if cell in self.remaining or cell in st.loose:
+            if cell in self.remaining or cell in st.loose or st.in_the_way(cell):
                 continue
             yield cell
 
@@ -405,10 +414,10 @@ class TaskBuilder:
         disk.sort(key=lambda c: ((c[0] - toward[0]) ** 2 + (c[1] - toward[1]) ** 2, c))
         fresh = [c for c in disk if c not in mine and all(max(abs(c[0] - o[0]), abs(c[1] - o[1])) > 1 for o in crowd)]
         for col in (fresh + mine if len(mine) < LEAN_CELLS else mine + fresh):
-            if col not in st.floor or col in st.feeds or col in self.pivots or st.standing_on(col):
+            if col not in st.floor or col in st.feeds or col in self.pivots:
                 continue
             cell = (col[0], col[1], st.height(col))
-            if cell in self.remaining or (cell in st.loose and cell not in self._kept):
+            if cell in self.remaining or (cell in st.loose and cell not in self._kept) or st.in_the_way(cell):
                 continue
             yield cell
 
@@ -467,7 +476,7 @@ class TaskBuilder:
 
     def _keep(self, cell: Cell) -> None:
         """Plan as if a block lay on the kept hand-off ``cell`` (a stand-in, serial -1)."""
-        if cell not in self.state.loose and not self.state.standing_on(cell[:2]):
+        if cell not in self.state.loose and not self.state.in_the_way(cell):
             self.state.put(cell, top_face((cell[0], cell[1], cell[2] - 1)), loose=True, block=-1)
             self.work.add(cell, loose=True, block=-1)
             self._kept.add(cell)
@@ -485,7 +494,8 @@ class TaskBuilder:
             if k >= WALK_TRIES:
                 return False
             below = top_face((hand[0], hand[1], hand[2] - 1))
-            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1)
+            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1,
+                               make_way=False)
             if drop is None:
                 continue
             take = self._reach(receiver, self.ranked(receiver, hand), top_face(hand), False, Counter(), tries=1)

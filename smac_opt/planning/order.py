@@ -16,9 +16,9 @@ Blocks resting on another (or the floor) go in the division's spiral order
   a block from a feed reaches goes later.
 
 Measured (paper robot): the bridge's deck is built without temporary blocks
-(falsework before); a wall 3, 6, 9, 10 high without stairs. The temple's roof
-is not: a depth-first search over its orders (20,000 states) found none whose
-every block a column-top stance grips; its last blocks need a side-face stance.
+(falsework before); a wall 3, 6, 9, 10 high without stairs; a closed 5 x 5 x 5
+box's lid from the walls' outer sides; 33 of the temple roof's 35 blocks (its
+last two wall each other in, though this column-top model says they do not).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..lattice import Cell
+from ..lattice import LATERAL, Cell, Direction, offset
 from ..navigation.surface import Surface
 from ..navigation.worksite import carry_climb
 from .placement import beside
@@ -84,12 +84,11 @@ class BlockOrder:
         return cell
 
     def _can_set(self, robot: int, cell: Cell) -> bool:
-        """A block resting on another that walls nothing in (`_walls_in`), or one over open space
-        against a side with its opposite free; either encloses nothing and has a ranked stance that
-        grips it."""
-        if self.state.solid(_below(cell)):
-            return not self._encloses(cell) and not self._walls_in(cell) and self._grips(robot, cell)
-        return bool(self.state.attach_faces(cell)) and not self._encloses(cell) and self._grips(robot, cell)
+        """A block resting on another, or one over open space against a side with its opposite
+        free, that encloses nothing, walls nothing in (`_walls_in`) and has a stance that grips it."""
+        if not (self.state.solid(_below(cell)) or self.state.attach_faces(cell)):
+            return False
+        return not self._encloses(cell) and not self._walls_in(cell) and self._grips(robot, cell)
 
     def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
         """An order for the cells of ``queue`` in which each can be set when its turn comes
@@ -145,10 +144,10 @@ class BlockOrder:
             st.heights[i, j] = height
 
     def _grips(self, robot: int, cell: Cell) -> bool:
-        """Some ranked stance of ``robot`` grips a block set into ``cell`` now (no walk checked)."""
-        stances = self.builder.ranked(robot, cell)
-        return any(self.work.grip(f, a, holding=True) is None
-                   for a in self.state.attach_faces(cell) for f in stances)
+        """Some stance of ``robot`` grips a block set into ``cell`` now (`TaskBuilder.candidates`;
+        no walk checked)."""
+        return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell)
+                   for f in self.builder.candidates(robot, cell, a, True))
 
     def _walls_in(self, cell: Cell) -> bool:
         """Would a block at ``cell`` take away every stance a robot carrying a block from a feed
@@ -164,30 +163,49 @@ class BlockOrder:
         if not any(abs(st.heights[n] - old) <= climb < abs(st.heights[n] - new) for n in steps):
             return False
         others = [c for c in self.builder.remaining if c != cell and c[2] == cell[2]]
+        now = len(self._served(others, st.heights, climb))
         raised = st.heights.copy()
         raised[i, j] = new
-        return len(self._served(others, raised, climb)) < len(self._served(others, st.heights, climb))
+        st.built.add(cell)
+        try:
+            return len(self._served(others, raised, climb)) < now
+        finally:
+            st.built.discard(cell)
 
     def _served(self, cells: Sequence[Cell], heights, climb: int) -> list[Cell]:
         """The ``cells`` with a stance a robot carrying a block from a feed reaches over the column
         ``heights``: another column within 2 (Chebyshev) at least at the cell's plane, or beside it
-        at most one lower (the reach model of `planning.stairs`)."""
-        fl = self.state.floor
-        dist, _ = Surface(fl, heights, climb=climb).wavefront(list(self.state.feeds))
+        at most one lower (the reach model of `planning.stairs`); or, for a block over open space,
+        a column top within 3 (its own, below it, too) the links could span to a side it can be
+        held by (`may_dock`)."""
+        st, fl, reach = self.state, self.state.floor, self.builder.stances.reach
+        dist, _ = Surface(fl, heights, climb=climb).wavefront(list(st.feeds))
         reached = np.isfinite(dist)
 
-        def stance(i: int, j: int, z: int) -> bool:
-            return any(0 <= i + a < fl.shape[0] and 0 <= j + b < fl.shape[1] and reached[i + a, j + b]
-                       and heights[i + a, j + b] >= z - (max(abs(a), abs(b)) == 1)
-                       for a in range(-2, 3) for b in range(-2, 3) if a or b)
-        return [c for c in cells if stance(c[0] - fl.x0, c[1] - fl.y0, c[2])]
+        def column(i: int, j: int) -> bool:
+            return 0 <= i < fl.shape[0] and 0 <= j < fl.shape[1] and bool(reached[i, j])
+
+        def stance(c: Cell) -> bool:
+            i, j, z = c[0] - fl.x0, c[1] - fl.y0, c[2]
+            if any(column(i + a, j + b) and heights[i + a, j + b] >= z - (max(abs(a), abs(b)) == 1)
+                   for a in range(-2, 3) for b in range(-2, 3) if a or b):
+                return True
+            if st.solid(_below(c)):
+                return False
+            sides = [((c[0] + 0.5 * d.vector[0], c[1] + 0.5 * d.vector[1], z), d.vector)
+                     for _, d in _sides(c) if st.clear_in_front(c, d)]
+            return any(column(i + a, j + b) and (a or b or heights[i, j] + st.clearance <= z)
+                       and reach.may_dock(((c[0] + a, c[1] + b, heights[i + a, j + b] - 0.5), (0, 0, 1)), side)
+                       for a in range(-3, 4) for b in range(-3, 4) for side in sides)
+        return [c for c in cells if stance(c)]
 
     def _encloses(self, cell: Cell) -> bool:
         """Would a block at ``cell`` leave a block of the layer still to build over open space with
         no way to be set? Such a block needs a side against a block that is built or will be
-        (resting on one, or settable in turn) with the cell opposite free now."""
+        (resting on one, or settable in turn) with the cells opposite free now (`clear_in_front`)."""
         st = self.state
-        if not any(n in self.builder.remaining and not st.solid(_below(n)) for n in beside(cell)):
+        near = [offset(cell, d, k) for d in LATERAL for k in range(1, st.clearance + 2)]
+        if not any(n in self.builder.remaining and not st.solid(_below(n)) for n in near):
             return False
         hanging = {c for c in self.builder.remaining if c != cell and not st.solid(_below(c))}
         st.built.add(cell)
@@ -195,10 +213,11 @@ class BlockOrder:
             holds = st.built | {c for c in self.builder.remaining if c != cell and c not in hanging}
             frontier = True
             while frontier:     # grow what can be set, until nothing more can
-                frontier = {c for c in hanging if any(n in holds and not st.occupied(o) for n, o in _sides(c))}
+                frontier = {c for c in hanging
+                            if any(n in holds and st.clear_in_front(c, away) for n, away in _sides(c))}
                 holds |= frontier
                 hanging -= frontier
-            return any(n in hanging for n in beside(cell))
+            return any(n in hanging for n in near)
         finally:
             st.built.discard(cell)
 
@@ -207,7 +226,6 @@ def _below(cell: Cell) -> Cell:
     return cell[0], cell[1], cell[2] - 1
 
 
-def _sides(cell: Cell) -> list[tuple[Cell, Cell]]:
-    """(neighbour, opposite neighbour) pairs of ``cell`` in its layer."""
-    a, b, c, d = beside(cell)           # +x, -x, +y, -y
-    return [(a, b), (b, a), (c, d), (d, c)]
+def _sides(cell: Cell) -> list[tuple[Cell, Direction]]:
+    """(neighbour in its layer, the direction away from it) pairs of ``cell``."""
+    return [(offset(cell, d), d.opposite) for d in LATERAL]

@@ -17,7 +17,10 @@ location, the robot will inch to place a block."
   not be built on in this layer, and only then faces over cells still to
   build (left again before anyone builds there). Faces of the target's
   column, feeds, loose blocks and other robots' faces are never used, so the
-  robot's standing faces stay available.
+  robot's standing faces stay available. When no column top will do, the
+  faces off the column tops (`StanceChooser.off_top`: sides, undersides, tops
+  under an overhang) that the links could span are tried next: the last
+  blocks of a roof are set from below it or from its side.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from collections.abc import Collection, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from ..lattice import LATERAL, Cell, Direction, Face
+from ..lattice import DIRECTIONS, LATERAL, Cell, Direction, Face, offset
 from .reach import PlacementReach
 from ..site import Column
 from .state import BuildState
@@ -121,7 +124,7 @@ class StanceChooser:
         h = int(st.heights[x - fl.x0, y - fl.y0])
         if (x, y, h) in st.loose:
             return -1
-        owner = st.standing.get(column)
+        owner = st.robot_in((x, y, h))
         if owner is not None and owner != robot:
             return -1
         return h
@@ -174,6 +177,50 @@ class StanceChooser:
         if not over_remaining:
             return (2, 0)
         return (3 if col == cur else 4, 0)
+
+    def off_top(self, robot: int, grip: Face, *, holding: bool, avoid: Collection[Column] = (),
+                remaining: Collection[Cell] = ()) -> list[Face]:
+        """Stances that are not column tops from which ``robot`` may grip ``grip``
+        (`PlacementReach.may_dock`), nearest first, faces in front of cells still to build last.
+        ``holding``: a placement against ``grip``, the foot holding the block by its face opposite;
+        otherwise a pick of the block whose top is ``grip``. A face qualifies when its block is
+        built (or the floor, under an overhang), the cells in front are free and not the target's
+        (the top of the column under a block over open space qualifies), the foot's cell above
+        the floor, no feed's and no other robot's; ``avoid``: columns of the foot's cell."""
+        st, reach = self.state, self.reach
+        normal = grip.direction.vector
+        target = offset(grip.cell, grip.direction) if holding else grip.cell
+        centre = tuple(t + 0.5 * n for t, n in zip(target, normal))
+        ankle = reach.ankle or 0.0
+        wrist = tuple(c + ankle * n for c, n in zip(centre, normal))
+        r = reach.radius + reach.slack + ankle + 0.5
+        lo = [math.ceil(w - r) for w in wrist]
+        hi = [math.floor(w + r) for w in wrist]
+        keyed = []
+        for x in range(lo[0], hi[0] + 1):
+            for y in range(lo[1], hi[1] + 1):
+                if (x, y) not in st.floor:
+                    continue
+                top = st.height((x, y))
+                for z in range(max(lo[2], -1), min(hi[2], top - 1) + 1):
+                    cell = (x, y, z)
+                    if not st.solid(cell):
+                        continue
+                    for d in DIRECTIONS:
+                        foot = offset(cell, d)
+                        if foot[2] < 0 or (d is Direction.PZ and foot[2] == top and foot[:2] != target[:2]) \
+                                or any(offset(cell, d, k) == target for k in range(1, st.clearance + 1)) \
+                                or not st.clear_in_front(cell, d) or foot[:2] in avoid or foot[:2] in st.feeds \
+                                or st.robot_in(foot) not in (None, robot):
+                            continue
+                        v = d.vector
+                        face = (tuple(c + 0.5 * n for c, n in zip(cell, v)), v)
+                        if not reach.may_dock(face, (centre, normal)):
+                            continue
+                        d2 = sum((c + 0.5 * n - w) ** 2 for c, n, w in zip(cell, v, wrist))
+                        keyed.append(((foot in remaining, d2, cell, d.value), Face(cell, d)))
+        keyed.sort(key=lambda k: k[0])
+        return [f for _, f in keyed]
 
     def nearest(self, robot: int, target: Cell, *, home: Collection[Cell] = (), centre: Cell | None = None,
                 remaining: Collection[Cell] = (), avoid: Collection[Column] = (), park: bool = False

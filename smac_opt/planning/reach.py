@@ -19,6 +19,8 @@ from functools import cached_property
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError
 
+Vec = tuple[float, float, float]
+
 
 @dataclass(frozen=True)
 class PlacementReach:
@@ -34,10 +36,17 @@ class PlacementReach:
     ``(0, 0)`` first, then by distance): cells nearer than ``min_radius``, if
     any, are placed from another block of the same division. The paper's robot
     has none (min 0.78 cell), so its divisions are built from the centre alone.
+
+    ``ankle``: distance (cells) from a docked face to its ankle pitch joint (J2 or J4), along
+    the face normal (None: unknown, `may_dock` then rules nothing out); ``slack`` (cells) widens
+    `may_dock`'s bounds for a foot offset and unequal A and D links. `may_dock` is the same
+    reach for any two faces, whatever their normals.
     """
 
     radius: float
     min_radius: float = 0.0
+    ankle: float | None = None
+    slack: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.radius) and self.radius >= 1.0):
@@ -66,6 +75,18 @@ class PlacementReach:
     def fixed_base(self) -> int:
         """Cells placed from the anchor without moving it: the anchor plus those `reaches` allows."""
         return 1 + sum(1 for dx, dy in self.offsets[1:] if self.reaches(dx * dx + dy * dy))
+
+    def may_dock(self, anchor: tuple[Vec, Vec], foot: tuple[Vec, Vec]) -> bool:
+        """False when the free foot surely cannot dock on ``foot`` from ``anchor``, each a face as
+        (centre, unit normal) in cells: the two ankle joints sit `ankle` out along the normals,
+        and links B and C join them only between the folded and straight lengths. A prefilter
+        for stances off the column tops; IK and collision decide (`navigation.Worksite.grip`)."""
+        if self.ankle is None:
+            return True
+        (ca, na), (cf, nf) = anchor, foot
+        d2 = sum((a + self.ankle * u - f - self.ankle * v) ** 2 for a, u, f, v in zip(ca, na, cf, nf))
+        lo = max(self.min_radius - self.slack, 0.0)
+        return lo * lo - 1e-9 <= d2 <= (self.radius + self.slack) ** 2 + 1e-9
 
     def reaches(self, squared_distance: float) -> bool:
         """True when a +z face at this squared distance (cells^2) from the anchor face is reachable."""
@@ -103,7 +124,11 @@ def placement_reach(geometry: InchwormGeometry | None = None) -> PlacementReach:
     radius = (g.b + g.c - 2.0 * abs(g.foot_offset)) / L
     q3max = min(abs(g.joint_limits[2][0]), abs(g.joint_limits[2][1]), math.pi)
     folded2 = g.b ** 2 + g.c ** 2 + 2.0 * g.b * g.c * math.cos(q3max)
-    return PlacementReach(radius=radius, min_radius=math.sqrt(max(folded2, 0.0)) / L)
+    # each ankle lies within |foot_offset| of where the offset-free model puts it, and within
+    # |A - D| / 2 of the mean link's: `may_dock`'s slack (radius already lost 2 |foot_offset|)
+    slack = (4.0 * abs(g.foot_offset) + abs(g.a - g.d)) / L
+    return PlacementReach(radius=radius, min_radius=math.sqrt(max(folded2, 0.0)) / L,
+                          ankle=(g.a + g.d) / (2.0 * L), slack=slack)
 
 
 def division_capacity(geometry: InchwormGeometry | None = None) -> int:

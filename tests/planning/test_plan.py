@@ -164,18 +164,29 @@ def test_builtin_plans_replay(name, feeding):
 
 
 # The paper's robot (B = C = 1.506 L, 3.0-cell reach) cannot set the third block of a 1x1 pillar
-# from the floor (3.16 L between the ankles), nor carry a block up a sheer wall 4 blocks high, nor
-# set every block of a roof over open space from a column top (`test_worksite`: its last ones
-# need a stance on a side face): refused at plan time (`planning.repair` then plans them with
-# temporary blocks), naming the block.
-@pytest.mark.parametrize("name, cell", [("arch", (0, 0, 2)), ("tower", (1, 1, 4)), ("temple", None)])
+# from the floor (3.16 L between the ankles), nor carry a block up a sheer wall 4 blocks high:
+# refused at plan time (`planning.repair` then plans them with temporary blocks), naming the block.
+@pytest.mark.parametrize("name, cell", [("arch", (0, 0, 2)), ("tower", (1, 1, 4))])
 def test_builtins_the_paper_robot_cannot_build_are_refused_at_plan_time(name, cell):
     with pytest.raises(InfeasiblePlanError) as info:
         plan_construction(structures.get(name), 3, claim="optimal", divisions="graph", name=name)
     (refused,) = info.value.cells
-    assert refused == cell if cell else refused[2] == 4          # the temple: a roof block
-    assert f"at {list(refused)}" in str(info.value)
+    assert refused == cell and f"at {list(refused)}" in str(info.value)
     assert "out_of_reach" in str(info.value) or "outside_leg_plane" in str(info.value)
+
+
+def test_the_temple_roof_is_planned_up_to_its_last_blocks_from_stances_off_the_column_tops():
+    """Measured, 1 robot: 33 of the roof's 35 blocks are planned, 9 from the sides of pillars and
+    of the roof (15 when plans stood robots on column tops only). The last two, a pillar top and
+    the roof block beside it over the plinth, wall each other in (once either is set no walk
+    carries a block onto the roof): refused at plan time, naming a roof block."""
+    s = structures.get("temple")
+    with pytest.raises(InfeasiblePlanError) as info:
+        plan_construction(s, 1, divisions="graph", name="temple")
+    (refused,) = info.value.cells
+    assert refused[2] == 4 and f"at {list(refused)}" in str(info.value)
+    planned = int(re.search(r"block (\d+) at", str(info.value)).group(1))
+    assert planned >= len(s) - 5                                  # the first 95 blocks at least
 
 
 @pytest.mark.parametrize("robots", [1, 3])
@@ -217,13 +228,21 @@ def test_the_smac_code_robot_builds_them(name):
     replay(plan, s, g)
 
 
-def test_even_the_smac_code_robot_cannot_carry_a_block_up_a_sheer_tower():
-    # it carries a block over climbs of up to 6 blocks (the paper's robot: 3), so the 2x2 tower
-    # gets 6 layers at least; the 8th would need the block carried up a 7-block wall (the 7th
-    # depends on the floor route left around the feed and the other robots)
-    with pytest.raises(InfeasiblePlanError, match="no carrying route") as refused:
-        plan_construction(structures.tower(), 3, divisions="graph", geometry=InchwormGeometry.smac_code())
-    assert refused.value.cells[0][2] in (6, 7)
+def test_the_smac_code_robot_climbs_the_sheer_tower_and_sets_its_top_from_the_sides():
+    """It carries a block over climbs of up to 6 blocks between column tops (the paper's robot: 3),
+    so the 2x2 tower's top two layers are out of reach from any top a carrying robot can get to;
+    they are set from the tower's side faces (paper §V-A: the inchworm climbs vertically),
+    and the simulated build replays clean from its log."""
+    from smac_opt.sim import replay as replay_log
+    from smac_opt.sim import simulate
+
+    g = InchwormGeometry.smac_code()
+    plan = plan_construction(structures.tower(), 3, divisions="graph", geometry=g)
+    sideways = [t.cell for t in plan.tasks() if t.kind == "place" and t.stance.direction is not Direction.PZ]
+    assert sideways and min(c[2] for c in sideways) >= 6         # measured: 5 placements, layers 6 and 7
+    result = simulate(plan, g)
+    report = replay_log(result.events)
+    assert result.success and result.blocks_placed == 32 and report.ok, report.first()
 
 
 def disk_cells(radius: float) -> int:

@@ -93,18 +93,22 @@ def test_eight_robots_on_a_small_site_build_and_take_the_scaffold_out_one_block_
     assert all(b["start"] >= returned[a["block"]] for a, b in zip(removed, removed[1:]))
 
 
-def test_a_lid_over_a_closed_cavity_is_refused_on_every_rung_with_each_reason():
-    """A closed 5 x 5 x 5 box: the lid's middle can only be set sideways (out of the paper robot's
-    reach), and falsework under it could never come out of the cavity."""
+def test_a_lid_over_a_closed_cavity_is_set_from_the_walls_outer_sides():
+    """A closed 5 x 5 x 5 box: the lid's inner blocks go over open space, set sideways by robots
+    anchored on the walls' outer side faces (no column top reaches them; refused on every rung
+    when plans stood robots on column tops only). Stairs outside carry the blocks up; nothing is
+    left inside the cavity (falsework there could never come out), and the run replays clean."""
     box = Structure.from_cells([(x, y, z) for x in range(5) for y in range(5) for z in range(5)
                                 if x in (0, 4) or y in (0, 4) or z in (0, 4)])
-    with pytest.raises(InfeasiblePlanError) as info:
-        plan_repaired(box, 2, name="box", divisions="graph")
-    text = str(info.value)
-    assert text.index("also refused with") > 0
-    for rung in RUNGS[1:]:
-        assert f"{rung}: " in text
-    assert info.value.cells and all(c[2] == 4 for c in info.value.cells)
+    repaired = plan_repaired(box, 2, name="box", divisions="graph")
+    assert repaired.rung == "stairs"                                      # measured
+    assert not any(0 < x < 4 and 0 < y < 4 for x, y, _ in repaired.scaffold.cells)
+    sideways = [t for t in repaired.plan.tasks() if t.kind == "place" and t.stance.direction.vector[2] == 0]
+    assert any(0 < t.cell[0] < 4 and 0 < t.cell[1] < 4 and t.cell[2] == 4 for t in sideways)
+    result = simulate(repaired.plan)
+    report = replay(result.events)
+    assert result.success and report.ok, report.first()
+    assert final_cells(result.events) == set(box.cells)
 
 
 def test_a_feed_the_stairs_would_cover_refuses_that_rung_not_the_input():
