@@ -494,8 +494,7 @@ class TaskBuilder:
             if k >= WALK_TRIES:
                 return False
             below = top_face((hand[0], hand[1], hand[2] - 1))
-            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1,
-                               make_way=False)
+            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1)
             if drop is None:
                 continue
             take = self._reach(receiver, self.ranked(receiver, hand), top_face(hand), False, Counter(), tries=1)

@@ -17,8 +17,8 @@ Blocks resting on another (or the floor) go in the division's spiral order
 
 Measured (paper robot): the bridge's deck is built without temporary blocks
 (falsework before); a wall 3, 6, 9, 10 high without stairs; a closed 5 x 5 x 5
-box's lid from the walls' outer sides; 33 of the temple roof's 35 blocks (its
-last two wall each other in, though this column-top model says they do not).
+box's lid from the walls' outer sides; 31 of the temple roof's 35 blocks (its
+last ones wall each other in, though this column-top model says they do not).
 """
 
 from __future__ import annotations
@@ -83,12 +83,13 @@ class BlockOrder:
         queue.remove(cell)
         return cell
 
-    def _can_set(self, robot: int, cell: Cell) -> bool:
+    def _can_set(self, robot: int, cell: Cell, tops_only: bool = False) -> bool:
         """A block resting on another, or one over open space against a side with its opposite
-        free, that encloses nothing, walls nothing in (`_walls_in`) and has a stance that grips it."""
+        free, that encloses nothing, walls nothing in (`_walls_in`) and has a stance that grips it
+        (``tops_only``: a column top)."""
         if not (self.state.solid(_below(cell)) or self.state.attach_faces(cell)):
             return False
-        return not self._encloses(cell) and not self._walls_in(cell) and self._grips(robot, cell)
+        return not self._encloses(cell) and not self._walls_in(cell) and self._grips(robot, cell, tops_only)
 
     def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
         """An order for the cells of ``queue`` in which each can be set when its turn comes
@@ -101,6 +102,16 @@ class BlockOrder:
         failed: set[frozenset[Cell]] = set()
         nodes = 0
 
+        def settable(cells: list[Cell]):
+            """The cells a column top grips first, then those only a face off the tops grips."""
+            later = []
+            for cell in cells:
+                if self._can_set(robot, cell, tops_only=True):
+                    yield cell
+                else:
+                    later.append(cell)
+            yield from (cell for cell in later if self._can_set(robot, cell))
+
         def search() -> bool:
             nonlocal best, nodes
             if len(path) > len(best):
@@ -111,9 +122,7 @@ class BlockOrder:
             if left in failed or nodes >= ORDER_NODES:
                 return False
             nodes += 1
-            for cell in sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c))):
-                if not self._can_set(robot, cell):
-                    continue
+            for cell in settable(sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c)))):
                 path.append(cell)
                 with self._supposing(cell):
                     if search():
@@ -143,11 +152,12 @@ class BlockOrder:
             st.built.discard(cell)
             st.heights[i, j] = height
 
-    def _grips(self, robot: int, cell: Cell) -> bool:
-        """Some stance of ``robot`` grips a block set into ``cell`` now (`TaskBuilder.candidates`;
-        no walk checked)."""
+    def _grips(self, robot: int, cell: Cell, tops_only: bool = False) -> bool:
+        """Some stance of ``robot`` grips a block set into ``cell`` now (`TaskBuilder.candidates`,
+        ``tops_only``: `TaskBuilder.ranked`; no walk checked)."""
         return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell)
-                   for f in self.builder.candidates(robot, cell, a, True))
+                   for f in (self.builder.ranked(robot, cell) if tops_only
+                             else self.builder.candidates(robot, cell, a, True)))
 
     def _walls_in(self, cell: Cell) -> bool:
         """Would a block at ``cell`` take away every stance a robot carrying a block from a feed
