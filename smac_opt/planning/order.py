@@ -8,8 +8,9 @@ Blocks resting on another (or the floor) go in the division's spiral order
   on what stands around it, and blocks set earlier may take that away: a gap
   two cells wide leaves no room for the foot and its link, and a block with
   a block on every side it could go against is enclosed. A division with such
-  blocks follows an order searched for with their grips (IK and collision
-  from the ranked stances, no walk), depth first;
+  blocks follows an order searched for with their grips (IK and collision,
+  no walk), depth first: from column tops, or, if no order has them all,
+  from any face (`TaskBuilder.candidates`);
 * a layer's first blocks can wall in its last: raising a column cuts the
   step up from a neighbour more than `carry_climb` below its new top, so a
   block that would leave another of its layer with no stance a robot carrying
@@ -17,8 +18,8 @@ Blocks resting on another (or the floor) go in the division's spiral order
 
 Measured (paper robot): the bridge's deck is built without temporary blocks
 (falsework before); a wall 3, 6, 9, 10 high without stairs; a closed 5 x 5 x 5
-box's lid from the walls' outer sides; 31 of the temple roof's 35 blocks (its
-last ones wall each other in, though this column-top model says they do not).
+box's lid from the walls' outer sides; 33 of the temple roof's 35 blocks (its
+last two wall each other in, though this column-top model says they do not).
 """
 
 from __future__ import annotations
@@ -93,24 +94,23 @@ class BlockOrder:
 
     def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
         """An order for the cells of ``queue`` in which each can be set when its turn comes
-        (`_can_set`, with the ones before it in place): depth first, blocks over open space
-        first (blocks set later may take their grips away), then queue order, at most
-        `ORDER_NODES` states; the longest prefix found when there is none."""
+        (`_can_set`, with the ones before it in place), searched first with grips from column tops
+        only, then, if that finds none, from any face; the longest prefix found when there is none."""
+        order = self._search(robot, queue, tops_only=True)
+        if len(order) < len(queue):
+            wider = self._search(robot, queue, tops_only=False)
+            order = wider if len(wider) > len(order) else order
+        return order
+
+    def _search(self, robot: int, queue: Sequence[Cell], tops_only: bool) -> list[Cell]:
+        """Depth first over the orders of ``queue``: blocks over open space first (blocks set later
+        may take their grips away), then queue order, at most `ORDER_NODES` states; the first
+        complete order, or the longest prefix found."""
         todo = list(reversed(queue))
         path: list[Cell] = []
         best: list[Cell] = []
         failed: set[frozenset[Cell]] = set()
         nodes = 0
-
-        def settable(cells: list[Cell]):
-            """The cells a column top grips first, then those only a face off the tops grips."""
-            later = []
-            for cell in cells:
-                if self._can_set(robot, cell, tops_only=True):
-                    yield cell
-                else:
-                    later.append(cell)
-            yield from (cell for cell in later if self._can_set(robot, cell))
 
         def search() -> bool:
             nonlocal best, nodes
@@ -122,7 +122,9 @@ class BlockOrder:
             if left in failed or nodes >= ORDER_NODES:
                 return False
             nodes += 1
-            for cell in settable(sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c)))):
+            for cell in sorted((c for c in todo if c in left), key=lambda c: self.state.solid(_below(c))):
+                if not self._can_set(robot, cell, tops_only):
+                    continue
                 path.append(cell)
                 with self._supposing(cell):
                     if search():

@@ -176,9 +176,9 @@ def test_builtins_the_paper_robot_cannot_build_are_refused_at_plan_time(name, ce
 
 
 def test_the_temple_roof_is_planned_up_to_its_last_blocks_from_stances_off_the_column_tops():
-    """Measured, 1 robot: 31 of the roof's 35 blocks are planned, 6 from the sides of pillars and
-    of the roof (15 when plans stood robots on column tops only). The last ones, pillar tops and
-    the roof blocks beside them over the plinth, wall each other in (once one is set no walk
+    """Measured, 1 robot: 33 of the roof's 35 blocks are planned, 9 from the sides of pillars and
+    of the roof (15 when plans stood robots on column tops only). The last two, a pillar top and
+    the roof block beside it over the plinth, wall each other in (once either is set no walk
     carries a block onto the roof): refused at plan time, naming a roof block."""
     s = structures.get("temple")
     with pytest.raises(InfeasiblePlanError) as info:
