@@ -494,7 +494,8 @@ class TaskBuilder:
             if k >= WALK_TRIES:
                 return False
             below = top_face((hand[0], hand[1], hand[2] - 1))
-            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1)
+            drop = self._reach(carrier, self.ranked(carrier, hand), below, True, Counter(), tries=1,
+                               make_way=False)     # a hand-off is optional: no one steps aside for it
             if drop is None:
                 continue
             take = self._reach(receiver, self.ranked(receiver, hand), top_face(hand), False, Counter(), tries=1)

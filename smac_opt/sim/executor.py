@@ -1173,9 +1173,9 @@ def _earlier_on_same_cells(tasks: list[Task]) -> dict[int, tuple[int, ...]]:
     """For each task, the last earlier task of every other robot that used one of its cells.
 
     A task uses the two cells in front of its stance face (where the robot's foot and its link
-    are) and the cell it picks from or fills. Robots use a cell in plan order: a robot takes a stance only after the
-    robots the plan put there before it have done their work, and a block is set on a face only
-    after the robot the plan had standing there has used it. Without this, a robot that ran ahead
+    are) and the cell it picks from or fills. Robots use a cell in plan order: a robot takes a
+    stance only after the robots the plan put there before it have done their work, and a block
+    is set on a face only after the robot the plan had standing there has used it. Without this, a robot that ran ahead
     of the plan can stand where an earlier task needs to be, or a hand-off can cover a stance."""
     last: dict = defaultdict(dict)                 # cell -> robot -> last seq so far
     out: dict[int, tuple[int, ...]] = {}
