@@ -264,10 +264,11 @@ class TaskBuilder:
                     return found
         return None
 
-    def candidates(self, robot: int, target: Cell, grip: Face, holding: bool) -> Iterator[Face]:
-        """`ranked` stances, then the faces off the column tops that may grip ``grip``
-        (`StanceChooser.off_top`, looked at only if no column top will do)."""
-        yield from self.ranked(robot, target)
+    def candidates(self, robot: int, target: Cell, grip: Face, holding: bool,
+                   tops: Sequence[Face] | None = None) -> Iterator[Face]:
+        """`ranked` stances (``tops``, if already ranked), then the faces off the column tops that
+        may grip ``grip`` (`StanceChooser.off_top`, looked at only if no column top will do)."""
+        yield from self.ranked(robot, target) if tops is None else tops
         yield from self.stances.off_top(robot, grip, holding=holding, remaining=self.remaining)
 
     def _pick_stance(self, robot: int, cell: Cell, reasons: Counter) -> tuple[Face, Navigation | None] | None:

@@ -157,9 +157,9 @@ class BlockOrder:
     def _grips(self, robot: int, cell: Cell, tops_only: bool = False) -> bool:
         """Some stance of ``robot`` grips a block set into ``cell`` now (`TaskBuilder.candidates`,
         ``tops_only``: `TaskBuilder.ranked`; no walk checked)."""
+        tops = self.builder.ranked(robot, cell)
         return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell)
-                   for f in (self.builder.ranked(robot, cell) if tops_only
-                             else self.builder.candidates(robot, cell, a, True)))
+                   for f in (tops if tops_only else self.builder.candidates(robot, cell, a, True, tops)))
 
     def _walls_in(self, cell: Cell) -> bool:
         """Would a block at ``cell`` take away every stance a robot carrying a block from a feed

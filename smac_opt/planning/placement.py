@@ -178,15 +178,14 @@ class StanceChooser:
             return (2, 0)
         return (3 if col == cur else 4, 0)
 
-    def off_top(self, robot: int, grip: Face, *, holding: bool, avoid: Collection[Column] = (),
-                remaining: Collection[Cell] = ()) -> list[Face]:
+    def off_top(self, robot: int, grip: Face, *, holding: bool, remaining: Collection[Cell] = ()) -> list[Face]:
         """Stances that are not column tops from which ``robot`` may grip ``grip``
         (`PlacementReach.may_dock`), nearest first, faces in front of cells still to build last.
         ``holding``: a placement against ``grip``, the foot holding the block by its face opposite;
         otherwise a pick of the block whose top is ``grip``. A face qualifies when its block is
         built (or the floor, under an overhang), the cells in front are free and not the target's
         (the top of the column under a block over open space qualifies), the foot's cell above
-        the floor, no feed's and no other robot's; ``avoid``: columns of the foot's cell."""
+        the floor, no feed's and no other robot's."""
         st, reach = self.state, self.reach
         normal = grip.direction.vector
         target = offset(grip.cell, grip.direction) if holding else grip.cell
@@ -210,7 +209,7 @@ class StanceChooser:
                         foot = offset(cell, d)
                         if foot[2] < 0 or (d is Direction.PZ and foot[2] == top and foot[:2] != target[:2]) \
                                 or any(offset(cell, d, k) == target for k in range(1, st.clearance + 1)) \
-                                or not st.clear_in_front(cell, d) or foot[:2] in avoid or foot[:2] in st.feeds \
+                                or not st.clear_in_front(cell, d) or foot[:2] in st.feeds \
                                 or st.robot_in(foot) not in (None, robot):
                             continue
                         v = d.vector

@@ -101,7 +101,7 @@ class BuildState:
             return [Face(below, Direction.PZ)]
         x, y, z = cell
         return [Face((x + dx, y + dy, z), d.opposite) for d, dx, dy in _LATERAL_STEPS
-                if (x + dx, y + dy, z) in self.built and not (gripped and not self.clear_in_front(cell, d.opposite))]
+                if (x + dx, y + dy, z) in self.built and (not gripped or self.clear_in_front(cell, d.opposite))]
 
     # ---- mutations -----------------------------------------------------------
     def put(self, cell: Cell, attach: Face, *, loose: bool, block: int) -> None:
@@ -110,9 +110,9 @@ class BuildState:
             raise InvalidInputError(f"cell {cell} is already occupied")
         if not self.solid(attach.cell) or attach.facing_cell != cell:
             raise InvalidInputError(f"block at {cell} is not attached: {attach} is not a solid face toward it")
-        if self.in_the_way(cell):
-            r = self.in_the_way(cell)[0]
-            raise InvalidInputError(f"robot {r} stands on {self.stance[r]}, in the way of a block at {cell}")
+        if robots := self.in_the_way(cell):
+            raise InvalidInputError(f"robot {robots[0]} stands on {self.stance[robots[0]]}, in the way of a block "
+                                    f"at {cell}")
         if loose:
             self.loose[cell] = block
         else:
@@ -124,8 +124,8 @@ class BuildState:
         """Take the built block at ``cell`` out (a scaffold block); the column's height follows."""
         if cell not in self.built:
             raise InvalidInputError(f"no built block at {cell}")
-        if self.robots_on(cell):
-            raise InvalidInputError(f"robot {self.robots_on(cell)[0]} stands on {cell}")
+        if robots := self.robots_on(cell):
+            raise InvalidInputError(f"robot {robots[0]} stands on {cell}")
         self.built.remove(cell)
         x, y = cell[0] - self.floor.x0, cell[1] - self.floor.y0
         self.heights[x, y] = max((c[2] + 1 for c in self.built if c[:2] == cell[:2]), default=0)
