@@ -324,7 +324,7 @@ class TaskBuilder:
               found: tuple[Face, Navigation | None] | None = None) -> None:
         """Set ``robot``'s block into ``cell`` from the first stance that grips it and can be reached."""
         self._clear(cell, self.state.in_the_way(cell))
-        attaches = self.state.attach_faces(cell)
+        attaches = self.state.attach_faces(cell, sideways=purpose == "build")
         if not attaches:
             why = ("enclosed in its layer, every block it could be set against has a block opposite it, where "
                    "the foot would hold it") if self.state.attach_faces(cell, gripped=False) else \

@@ -18,8 +18,9 @@ Blocks resting on another (or the floor) go in the division's spiral order
 
 Measured (paper robot): the bridge's deck is built without temporary blocks
 (falsework before); a wall 3, 6, 9, 10 high without stairs; a closed 5 x 5 x 5
-box's lid from the walls' outer sides; 33 of the temple roof's 35 blocks (its
-last two wall each other in, though this column-top model says they do not).
+box's lid from the walls' outer sides; the temple's roof (its last block over a
+pillar is slid in sideways, `BuildState.attach_faces`, for no carrying walk
+reaches the roof then, though this column-top model says one does).
 """
 
 from __future__ import annotations
@@ -158,7 +159,7 @@ class BlockOrder:
         """Some stance of ``robot`` grips a block set into ``cell`` now (`TaskBuilder.candidates`,
         ``tops_only``: `TaskBuilder.ranked`; no walk checked)."""
         tops = self.builder.ranked(robot, cell)
-        return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell)
+        return any(self.work.grip(f, a, holding=True) is None for a in self.state.attach_faces(cell, sideways=True)
                    for f in (tops if tops_only else self.builder.candidates(robot, cell, a, True, tops)))
 
     def _walls_in(self, cell: Cell) -> bool:

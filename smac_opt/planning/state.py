@@ -91,17 +91,21 @@ class BuildState:
         """The first of `attach_faces`, or None if the block cannot be set there now."""
         return next(iter(self.attach_faces(cell)), None)
 
-    def attach_faces(self, cell: Cell, *, gripped: bool = True) -> list[Face]:
+    def attach_faces(self, cell: Cell, *, gripped: bool = True, sideways: bool = False) -> list[Face]:
         """Faces of built blocks (or the floor) the block at ``cell`` can be set against now: the
         one below if it is solid; else each built neighbour in its layer with the `clearance`
         cells opposite free, for the foot holds the face opposite the one set against (paper
-        §III-C; without ``gripped``, every built neighbour)."""
+        §III-C; without ``gripped``, every built neighbour). ``sideways``: after the one below,
+        the neighbours too. A block resting on another may be slid in against a neighbour, its
+        bottom over the top below: both are female faces, flat, with no pin between them."""
         below = (cell[0], cell[1], cell[2] - 1)
-        if self.solid(below):
-            return [Face(below, Direction.PZ)]
+        on_top = [Face(below, Direction.PZ)] if self.solid(below) else []
+        if on_top and not sideways:
+            return on_top
         x, y, z = cell
-        return [Face((x + dx, y + dy, z), d.opposite) for d, dx, dy in _LATERAL_STEPS
-                if (x + dx, y + dy, z) in self.built and (not gripped or self.clear_in_front(cell, d.opposite))]
+        return on_top + [Face((x + dx, y + dy, z), d.opposite) for d, dx, dy in _LATERAL_STEPS
+                         if (x + dx, y + dy, z) in self.built
+                         and (not gripped or self.clear_in_front(cell, d.opposite))]
 
     # ---- mutations -----------------------------------------------------------
     def put(self, cell: Cell, attach: Face, *, loose: bool, block: int) -> None:

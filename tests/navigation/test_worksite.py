@@ -3,8 +3,9 @@
 These pin down why the paper's robot refuses sheer towers at plan time (and why no hand-off
 chain helps without a ledge to set the block on): a carried block goes over climbs of at most
 3 blocks, a robot on a wall cannot set a block on the top, and a robot on the top cannot take
-a block from the wall; and why the temple is: no face sets its roof's middle sideways. Each "cannot" test has a "can" twin on the same site, so it fails if
-the checks stop rejecting, or start rejecting everything.
+a block from the wall; and why a roof over open space needs an order: no face sets its middle
+sideways once the blocks around it stand (the temple, `BlockOrder`). Each "cannot" test has a
+"can" twin on the same site, so it fails if the checks stop rejecting, or start rejecting everything.
 """
 
 from __future__ import annotations
@@ -86,8 +87,8 @@ def _temple_without(target) -> Worksite:
 def test_no_stance_on_any_face_sets_the_middle_of_a_roof_over_open_space():
     """The temple's roof middle, (3, 2, 4), with every other block in place: for each of the four
     neighbours it could be set against (held by the face opposite, paper §III-C), no face within
-    5 cells, top, side or underside, gives a grip with either foot. Why no repair builds the temple
-    with the paper's robot (its falsework could not come out from under the roof either)."""
+    5 cells, top, side or underside, gives a grip with either foot. Why the roof goes in an order
+    that leaves each block a side (and falsework, which could not come out from under it, does not help)."""
     from smac_opt.lattice import DIRECTIONS
 
     target = (3, 2, 4)

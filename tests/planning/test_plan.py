@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from collections import defaultdict
 
 import networkx as nx
@@ -175,18 +174,25 @@ def test_builtins_the_paper_robot_cannot_build_are_refused_at_plan_time(name, ce
     assert "out_of_reach" in str(info.value) or "outside_leg_plane" in str(info.value)
 
 
-def test_the_temple_roof_is_planned_up_to_its_last_blocks_from_stances_off_the_column_tops():
-    """Measured, 1 robot: 33 of the roof's 35 blocks are planned, 9 from the sides of pillars and
-    of the roof (15 when plans stood robots on column tops only). The last two, a pillar top and
-    the roof block beside it over the plinth, wall each other in (once either is set no walk
-    carries a block onto the roof): refused at plan time, naming a roof block."""
+def test_the_temple_is_built_by_one_robot_its_last_pillar_top_slid_in_from_the_front():
+    """Each way onto the roof is a climb from the plinth between two columns onto one of them, and
+    it is open only while the roof over both is: so the last roof block over a column cannot be set
+    from the roof (measured: no carrying walk reaches it). It is slid in sideways instead, against
+    its neighbour in the roof, from the front faces of the columns and the roof edge, its bottom
+    over the column's top (`BuildState.attach_faces`, ``sideways``). The simulated build replays
+    clean from its log; measured: 13.6 h, 1 sideways placement over a column."""
+    from smac_opt.sim import replay as replay_log
+    from smac_opt.sim import simulate
+
     s = structures.get("temple")
-    with pytest.raises(InfeasiblePlanError) as info:
-        plan_construction(s, 1, divisions="graph", name="temple")
-    (refused,) = info.value.cells
-    assert refused[2] == 4 and f"at {list(refused)}" in str(info.value)
-    planned = int(re.search(r"block (\d+) at", str(info.value)).group(1))
-    assert planned >= len(s) - 5                                  # the first 95 blocks at least
+    plan = plan_construction(s, 1, divisions="graph", name="temple")     # robots on sides: the log
+    cells = set(s.cells)                                                   # replay checks it, not `replay`
+    slid = [t for t in plan.tasks() if t.kind == "place" and t.purpose == "build"
+            and t.attach.direction is not Direction.PZ and (*t.cell[:2], t.cell[2] - 1) in cells]
+    assert slid and all(t.cell[2] == 4 and t.stance.direction is not Direction.PZ for t in slid)
+    result = simulate(plan)
+    report = replay_log(result.events)
+    assert result.success and result.blocks_placed == len(s) and report.ok, report.first()
 
 
 @pytest.mark.parametrize("robots", [1, 3])

@@ -62,6 +62,16 @@ def test_a_block_is_held_sideways_only_with_room_for_the_foot_and_its_link_beyon
     assert st.attach_faces((1, 0, 1), gripped=False) == [Face((0, 0, 1), PX)]
 
 
+def test_a_block_resting_on_another_may_also_be_slid_in_against_a_neighbour():
+    """(1, 0, 1) over (1, 0, 0): set on that top, or, ``sideways``, after it against (0, 0, 1),
+    held by its +x face, while (2, 0, 1) and (3, 0, 1) are free for the foot and its link."""
+    st = _state([(0, 0, 0), (0, 0, 1), (1, 0, 0), (3, 0, 0)])
+    assert st.attach_faces((1, 0, 1)) == [Face((1, 0, 0), PZ)]
+    assert st.attach_faces((1, 0, 1), sideways=True) == [Face((1, 0, 0), PZ), Face((0, 0, 1), PX)]
+    st.put((3, 0, 1), Face((3, 0, 0), PZ), loose=False, block=1)
+    assert st.attach_faces((1, 0, 1), sideways=True) == [Face((1, 0, 0), PZ)]
+
+
 def _temple_without(target) -> tuple[Worksite, BuildState]:
     cells = sorted(set(structures.get("temple").cells) - {target}, key=lambda c: c[2])
     work = Worksite(FloorExtent(-2, -2, 9, 7))
