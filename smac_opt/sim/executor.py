@@ -619,6 +619,8 @@ class Simulation:
                     yield from self._step(r, *pending)
                     pending = None
                     continue
+                if r.trailing is not None and self._anchor_trailing(r, goal):
+                    continue    # both feet docked: the foot that came last lifts next instead
                 r.waiting_for = f"a path to {goal} ({exc})"
                 if retries < max_retries and self._clear_route(r, goal):
                     retries += 1
@@ -651,6 +653,18 @@ class Simulation:
                 yield from self._step(r, step, motion)
             self.log(r.id, "moved", to=str(r.face), steps=nav.path.inching)
         yield from self._lift_trailing(r)
+        return True
+
+    def _anchor_trailing(self, r: Robot, goal: Face) -> bool:
+        """Mid-walk, with both feet docked and no walk on that lifts the trailing foot: if one
+        lifts the other (the foot that docked last), the trailing foot becomes the anchor (no
+        motion, no time) and True; the walk is then planned again from there."""
+        try:
+            self.work.walk(r.trailing, goal, carry_foot=r.carry_foot, start_foot=r.foot.other,
+                           start_source=r.face, occupied=self._others(r), motions=False)
+        except NoPathError:
+            return False
+        r.face, r.trailing, r.foot = r.trailing, r.face, r.foot.other
         return True
 
     def _grip(self, stance: Face, t: Task, foot: Foot = Foot.ONE) -> str | None:

@@ -403,6 +403,9 @@ class _Replay:
         src, to = _opt_face(_field(ev, "from")), _face(_field(ev, "to"))
         carrying, carry_foot = _field(ev, "carrying"), _field(ev, "carry_foot")
         who = f"robot {rid} steps foot {foot} from {src or 'free'} to {to}"
+        if anchor_foot != robot.anchor_foot and robot.docked.get(anchor_foot) == anchor \
+                and robot.docked.get(robot.anchor_foot) == robot.anchor:
+            robot.anchor, robot.anchor_foot = anchor, anchor_foot     # both feet docked: either may lift
         if anchor != robot.anchor:
             self.flag(t, f"{who} with anchor {anchor}, but it is anchored on {robot.anchor}")
         if anchor_foot != robot.anchor_foot:

@@ -125,6 +125,18 @@ def test_a_step_from_the_wrong_anchor_is_named():
                                  "0,0,-1,+z, but it is anchored on 1,0,-1,+z"
 
 
+def test_with_both_feet_docked_either_may_lift_next():
+    """Mid-walk both feet are docked: the next step may swing the foot that docked last, anchored
+    on the trailing one (the executor re-plans a broken-off walk so); once the trailing foot has
+    lifted, it may not."""
+    first = step(0.0, 30.0, START, "0,0,-1,+z")                # foot 2 docks; foot 1 still on START
+    back = step(30.0, 70.0, START, "0,1,-1,+z", src="0,0,-1,+z", anchor_foot=1)
+    assert violations([header(), first, back]) == ("t=70.0 s: at the end, 1 blueprint cell(s) never placed: [0, 0, 0]",)
+    lifted = {"t": 40.0, "robot": 0, "event": "lifted", "start": 30.0, "foot": 1, "face": START}
+    late = step(40.0, 80.0, START, "0,1,-1,+z", src="0,0,-1,+z", anchor_foot=1)
+    assert "but it is anchored on 0,0,-1,+z" in violations([header(), first, lifted, late])[0]
+
+
 def test_two_robots_docking_one_face_is_named():
     two = header(robots=((0, START, 1), (1, "1,1,-1,+z", 1)))
     log = [two, step(0.0, 30.0, "1,1,-1,+z", "0,0,-1,+z", robot=1), step(0.0, 30.0, START, "0,0,-1,+z")]
