@@ -322,3 +322,32 @@ def test_a_robot_stopped_holding_a_block_hands_it_to_the_operator_who_feeds_it_f
     assert "lifted off holding block" in replay(hidden).first()
     refeed = next(e for e in later if e["event"] == "fed" and e["block"] == held)
     assert "but the operator has it" in replay([e for e in r.events if e is not refeed]).first()
+
+
+def test_a_walk_broken_off_with_both_feet_docked_goes_on_from_the_trailing_foot():
+    """Mid-walk, foot 1 is anchored on (0, 1) and foot 2 docked on (2, 1); other feet (stand-ins)
+    take every floor face within 3.5 cells of (0, 1) but those two, so no step lifts foot 2. The
+    walk to (7, 1) then goes on anchored on foot 2: its first step moves foot 1 off (0, 1)."""
+    from smac_opt.kinematics.docking import Foot
+
+    s = structures.plane(8, 3)
+    sim = Simulation(plan_for(s, 1))
+    r = sim.robots[0]
+    anchor, trailing, goal = Face.parse("0,1,-1,+z"), Face.parse("2,1,-1,+z"), Face.parse("7,1,-1,+z")
+    del sim.docked[r.face]
+    r.face, r.foot, r.trailing = anchor, Foot.ONE, trailing
+    sim.docked[anchor] = sim.docked[trailing] = r.id
+    for x, y in sim.plan.site.floor.columns():
+        f = Face((x, y, -1), anchor.direction)
+        if f not in (anchor, trailing) and x * x + (y - 1) ** 2 <= 3.5 ** 2:
+            sim.docked[f] = 99
+    arrived = []
+
+    def walk():
+        arrived.append((yield from sim._walk_to(r, goal)))
+
+    sim.env.process(walk())
+    sim.env.run(until=10_000)
+    steps = [e for e in sim.events if e["event"] == "step"]
+    assert arrived == [True] and r.face == goal
+    assert (steps[0]["anchor"], steps[0]["anchor_foot"], steps[0]["from"]) == (str(trailing), 2, str(anchor))
