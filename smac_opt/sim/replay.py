@@ -37,7 +37,9 @@ never decrease along the log.
     ``to`` a face; ``carrying`` (block id or null), ``carry_foot`` (1, 2 or
     null). A carried block's male face is what docks (it sits between foot
     and face). Afterwards both feet are docked, ``to`` is the anchor and
-    ``foot`` the anchored foot: the next step moves the other foot.
+    ``foot`` the anchored foot: the next step moves the other foot, or, while
+    both feet are docked, this one (anchored on the other: a walk re-planned
+    mid-way).
 ``step-failed``
     The fields of a step; the robot is exactly as before. Only its time counts.
 ``lifted``
