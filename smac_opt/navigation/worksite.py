@@ -17,11 +17,13 @@ or lying loose:
 Long walks are searched in legs: a route over the column tops (`Surface`)
 gives waypoints a few columns apart, and
 Face* joins them one by one, each leg starting in the state the last one
-ended in (both feet docked). A robot holding a block cannot climb walls:
-its route only takes height changes it can carry a block over
-(`carry_climb`, found once per geometry with Face* on a canonical step), so
-a carrying walk the structure does not allow fails at once, naming the
-climb, instead of after an exhaustive search.
+ended in (both feet docked). Between column tops a robot holding a block
+takes only height changes it can carry a block over (`carry_climb`, found
+once per geometry with Face* on a canonical step), so a carrying walk the
+tops do not allow fails at once, naming the climb, instead of after an
+exhaustive search. A walk to or from a face off the tops (a side, say) is
+one search, up a wall too where the tops allow no route; if that search
+gives up (a long walk), it goes in legs along the route where there is one.
 
 Loose blocks are obstacles: they are in the collision world, the face they
 lie on is covered, and their own faces are never stepped on.
@@ -145,6 +147,18 @@ class Worksite:
         t0 = time.perf_counter()
         blocked = frozenset(occupied) | self._loose_faces
         points = self._waypoints(start, goal, carry_foot is not None, blocked)
+        legs = dict(carry_foot=carry_foot, start_foot=start_foot, start_source=start_source, blocked=blocked,
+                    motions=motions)
+        if len(points) > 1 and not _on_tops(start, goal):
+            try:            # off the tops one search first: it finds the shortest walk, up a wall too
+                return _joined(start, goal, self._legs(start, [goal], **legs), time.perf_counter() - t0)
+            except NoPathError:
+                pass        # too far for one search: along the route
+        return _joined(start, goal, self._legs(start, points, **legs), time.perf_counter() - t0)
+
+    def _legs(self, start: Face, points: list[Face], *, carry_foot: Foot | None, start_foot: Foot,
+              start_source: Face | None, blocked: frozenset[Face], motions: bool) -> list[Navigation]:
+        """Face* from ``start`` through ``points`` in turn (`walk`); raises `NoPathError`."""
         legs: list[Navigation] = []
         states = [(start, start_foot, start_source)]        # where each leg starts
         i = backs = 0
@@ -169,21 +183,26 @@ class Worksite:
             steps = leg.path.steps
             states.append((points[i], steps[-1].moving_foot, steps[-1].anchor) if steps else states[-1])
             i += 1
-        return _joined(start, goal, legs, time.perf_counter() - t0)
+        return legs
 
     def _waypoints(self, start: Face, goal: Face, carrying: bool, blocked: frozenset[Face]) -> list[Face]:
-        """Top faces every `LEG_COLUMNS` columns along the column route from ``start`` to ``goal``
-        (just ``goal`` for a short walk or one that does not start on a column top)."""
+        """Top faces every `LEG_COLUMNS` columns along the column route from ``start``'s column to
+        ``goal``'s, then ``goal`` (just ``goal`` for a short walk). Between column tops a robot
+        carrying a block takes no climb it cannot carry one over, so no route there is no walk;
+        a face off the tops may still be reached up a wall: then just ``goal``."""
         fl = self.floor
         cols = [(f.cell[0], f.cell[1]) for f in (start, goal)]
-        if start.direction is not Direction.PZ or goal.direction is not Direction.PZ or any(c not in fl for c in cols):
+        tops = _on_tops(start, goal)
+        if any(c not in fl for c in cols):
             return [goal]
         if abs(cols[0][0] - cols[1][0]) + abs(cols[0][1] - cols[1][1]) <= 2 * LEG_COLUMNS \
-                and not carrying:
+                and not (carrying and tops):
             return [goal]
         h = self.heights
         climb = carry_climb(self.geometry) if carrying else None
         route = Surface(fl, h, climb=climb, blocked=self._blocked_columns(blocked, cols)).route(cols[0], cols[1])
+        if route is None and not tops:
+            return [goal]
         if route is None:
             raise NoPathError(f"no carrying route from {start} to {goal}: every way climbs or drops more than "
                               f"the {climb} blocks a robot can carry a block over")
@@ -207,6 +226,11 @@ class Worksite:
             if col in fl and col not in keep:
                 mask[col[0] - fl.x0, col[1] - fl.y0] = True
         return mask
+
+
+def _on_tops(start: Face, goal: Face) -> bool:
+    """Both faces are +z (column tops, or tops under an overhang)."""
+    return start.direction is Direction.PZ and goal.direction is Direction.PZ
 
 
 def _joined(start: Face, goal: Face, legs: list[Navigation], wall_s: float) -> Navigation:

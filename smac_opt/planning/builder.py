@@ -556,4 +556,10 @@ def _short(exc: Exception) -> str:
 
 
 def _reasons(reasons: Counter) -> str:
-    return "; ".join(f"{n}x {why}" for why, n in reasons.most_common(3)) or "no usable stance"
+    """The two commonest reasons, and the commonest walk's if it is not one of them (a walk is
+    tried only from a stance that grips: it names what was in the way of one that did)."""
+    top = reasons.most_common(2)
+    walk = next(((why, n) for why, n in reasons.most_common() if why.startswith("walk")), None)
+    if walk is not None and walk not in top:
+        top.append(walk)
+    return "; ".join(f"{n}x {why}" for why, n in top) or "no usable stance"
