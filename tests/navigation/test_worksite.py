@@ -108,3 +108,22 @@ def test_the_roof_edge_over_a_gap_is_set_from_the_side_of_the_roof():
     work = _temple_without((6, 3, 4))
     assert work.grip(Face((6, 2, 4), Direction.PX), Face((5, 3, 4), Direction.PX), holding=True) is None
     assert work.grip(Face((6, 2, 4), PZ), Face((5, 3, 4), Direction.PX), holding=True) is not None
+
+
+def test_a_long_carrying_walk_to_a_side_face_goes_in_legs_when_one_search_gives_up():
+    """A wall 5 high across the floor but for one gap, and the goal the side of a pillar beyond it:
+    with 100 expansions one Face* search gives up (its heuristic leads into the wall), so the walk
+    goes along the column route through the gap in legs and ends on the side face."""
+    from smac_opt.lattice import Direction
+
+    work = Worksite(FloorExtent(-1, -1, 16, 4), max_expansions=100)
+    for z in range(2):
+        work.add((14, 1, z))
+    for y in range(-1, 3):
+        for z in range(5):
+            work.add((6, y, z))
+    start, goal = Face((0, 1, -1), PZ), Face((14, 1, 1), Direction.NX)
+    with pytest.raises(NoPathError):
+        work.navigator.navigate(start, goal, start_foot=Foot.ONE, carrying_foot=Foot.TWO, max_expansions=100)
+    walk = work.walk(start, goal, carry_foot=Foot.TWO)
+    assert walk.path.steps[-1].target == goal and any(s.target.cell[1] >= 3 for s in walk.path.steps)
