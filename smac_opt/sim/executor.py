@@ -637,7 +637,7 @@ class Simulation:
                     self.log(r.id, "no-path", goal=str(goal), attempt=retries, waits_for="a replaced block")
                     yield from self._waiting(r, self.env.any_of(holes) | self._change)
                     continue
-                retries += 1
+                retries += not self._busy_in_the_way(r, goal)   # robots at work move on: no retry used
                 self.log(r.id, "no-path", goal=str(goal), attempt=retries)
                 if retries > max_retries:
                     return False
@@ -721,6 +721,20 @@ class Simulation:
         top = self._aside(robot, {face})
         if top is not None:
             self._step_off_to(robot, top)
+
+    def _busy_in_the_way(self, r: Robot, goal: Face) -> bool:
+        """No path for ``r`` to ``goal`` with the other robots' feet where they are, but one
+        without them, and some other robot still at work: they move on (a corridor crossed by
+        robots at work is free again later), so waiting for them is no failed attempt."""
+        if not any(o.alive and not o.done and o.id != r.id for o in self.robots):
+            return False
+        robots = {f for f, rid in self.docked.items() if rid != r.id}
+        try:
+            self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot, start_source=r.trailing,
+                           occupied=[f for f in self._others(r) if f not in robots])
+        except NoPathError:
+            return False
+        return True
 
     def _clear_route(self, r: Robot, goal: Face) -> bool:
         """No path for ``r`` to ``goal``: if robots that have finished, or wait where they may step

@@ -8,7 +8,7 @@ from collections import Counter
 import pytest
 
 from smac_opt import structures
-from smac_opt.errors import InvalidInputError
+from smac_opt.errors import InvalidInputError, NoPathError
 from smac_opt.lattice import Face
 from smac_opt.navigation import FaceGraph, FaceStar
 from smac_opt.planning import plan_construction
@@ -351,3 +351,26 @@ def test_a_walk_broken_off_with_both_feet_docked_goes_on_from_the_trailing_foot(
     steps = [e for e in sim.events if e["event"] == "step"]
     assert arrived == [True] and r.face == goal
     assert (steps[0]["anchor"], steps[0]["anchor_foot"], steps[0]["from"]) == (str(trailing), 2, str(anchor))
+
+
+def test_waiting_for_robots_at_work_to_clear_the_way_uses_no_retry():
+    """Robot 0 on (0, 1) is walled in by robot 1's feet (stand-ins on every floor face within
+    3.5 cells): no walk to (7, 1) now, but one without them. While robot 1 is at work, waiting for
+    it is no failed attempt (sofa x4 with faults ran out of retries so, with a route through a
+    corridor other robots kept crossing); once robot 1 is done it is one (`_clear_route` asks it
+    to step off)."""
+    s = structures.plane(8, 3)
+    sim = Simulation(plan_for(s, 2))
+    r, other = sim.robots
+    here, goal = Face.parse("0,1,-1,+z"), Face.parse("7,1,-1,+z")
+    sim.docked = {here: r.id}
+    r.face = here
+    for x, y in sim.plan.site.floor.columns():
+        f = Face((x, y, -1), here.direction)
+        if f != here and x * x + (y - 1) ** 2 <= 3.5 ** 2:
+            sim.docked[f] = other.id
+    with pytest.raises(NoPathError):
+        sim.work.walk(here, goal, occupied=sim._others(r))
+    assert sim._busy_in_the_way(r, goal)
+    other.done = True
+    assert not sim._busy_in_the_way(r, goal)
