@@ -57,6 +57,7 @@ from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError, NoPathError
 from ..kinematics.docking import Foot
 from ..lattice import DIRECTIONS, Cell, Direction, Face, manhattan, offset
+from ..navigation.navigator import Navigation
 from ..navigation.worksite import Worksite, top_face
 from ..planning.builder import spanned
 from ..planning.plan import ConstructionPlan
@@ -560,11 +561,22 @@ class Simulation:
             self._changed()
 
     def _others(self, robot: Robot) -> list[Face]:
-        """Faces ``robot`` may not step on: other robots' feet, faces of cells being filled and of
-        blocks being taken out."""
-        return ([f for f, rid in self.docked.items() if rid != robot.id]
-                + [f for cell in self.filling for f in self._faces_into(cell)]
+        """Faces ``robot`` may not step on: other robots' feet, and `_at_work`."""
+        return [f for f, rid in self.docked.items() if rid != robot.id] + self._at_work()
+
+    def _at_work(self) -> list[Face]:
+        """Faces of cells being filled and of blocks being taken out: no foot may dock on them."""
+        return ([f for cell in self.filling for f in self._faces_into(cell)]
                 + [Face(cell, d) for cell in self.removing for d in DIRECTIONS])
+
+    def _walk_here(self, r: Robot, goal: Face, occupied: list[Face]) -> Navigation | None:
+        """Face* for ``r`` from where it stands to ``goal`` around ``occupied`` (no motions), or
+        None: would the walk plan if only those faces were taken?"""
+        try:
+            return self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
+                                  start_source=r.trailing, occupied=occupied)
+        except NoPathError:
+            return None
 
     def _can_dock(self, robot: Robot, face: Face) -> bool:
         return (self.docked.get(face, robot.id) == robot.id and face.facing_cell not in self.filling
@@ -726,15 +738,8 @@ class Simulation:
         """No path for ``r`` to ``goal`` with the other robots' feet where they are, but one
         without them, and some other robot still at work: they move on (a corridor crossed by
         robots at work is free again later), so waiting for them is no failed attempt."""
-        if not any(o.alive and not o.done and o.id != r.id for o in self.robots):
-            return False
-        robots = {f for f, rid in self.docked.items() if rid != r.id}
-        try:
-            self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot, start_source=r.trailing,
-                           occupied=[f for f in self._others(r) if f not in robots])
-        except NoPathError:
-            return False
-        return True
+        return any(o.alive and not o.done and o.id != r.id for o in self.robots) \
+            and self._walk_here(r, goal, self._at_work()) is not None
 
     def _clear_route(self, r: Robot, goal: Face) -> bool:
         """No path for ``r`` to ``goal``: if robots that have finished, or wait where they may step
@@ -744,11 +749,8 @@ class Simulation:
                 if o.alive and o.id != r.id and (o.done or (o.stuck and o.can_give_way and o.give_way is None))}
         if not idle:
             return False
-        others = [f for f in self._others(r) if f not in idle]
-        try:
-            free = self.work.walk(r.face, goal, carry_foot=r.carry_foot, start_foot=r.foot,
-                                  start_source=r.trailing, occupied=others)
-        except NoPathError:
+        free = self._walk_here(r, goal, [f for f in self._others(r) if f not in idle])
+        if free is None:
             return False
         route = {col for s in free.path.steps for col in spanned(s.anchor.cell, s.target.cell)}
         tops = frozenset(self.work.top_of(c) for c in route)
