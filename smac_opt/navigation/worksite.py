@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Iterable
+from contextlib import contextmanager
 from functools import lru_cache
 
 import numpy as np
@@ -128,9 +129,15 @@ class Worksite:
         """None if a robot anchored on ``stance`` can take the placed block at ``cell`` out, else the
         reason: the reverse of setting it against ``attach``, so `grip` with the block held and
         its cell empty."""
+        with self.without(cell):
+            return self.grip(stance, attach, holding=True, foot=foot)
+
+    @contextmanager
+    def without(self, cell: Cell):
+        """Within: the placed block at ``cell`` taken out (to check what its removal needs)."""
         self.remove(cell)
         try:
-            return self.grip(stance, attach, holding=True, foot=foot)
+            yield
         finally:
             self.add(cell)
 

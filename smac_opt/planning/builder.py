@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from contextlib import contextmanager
 from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
 from ..design.geometry import InchwormGeometry
@@ -157,13 +158,10 @@ class TaskBuilder:
         current = self.state.stance[robot]
         blocked: list[Face] = []
         searched = 0
+        if taking_out is not None:          # the grips with the block out, all at once; the walks with it in
+            candidates, grip = self._pullable(candidates, taking_out, grip, reasons), None
         for stance in candidates:
-            if taking_out is not None:
-                why = self.work.removal(stance, taking_out, grip)
-                if why is not None:
-                    reasons[f"grip: {why}"] += 1
-                    continue
-            elif grip is not None:
+            if grip is not None:
                 why = self.work.grip(stance, grip, holding=holding)
                 if why is not None:
                     reasons[f"grip: {why}"] += 1
@@ -184,6 +182,19 @@ class TaskBuilder:
             if not isinstance(nav, str):
                 return stance, nav
         return None
+
+    def _pullable(self, candidates: Iterable[Face], cell: Cell, attach: Face, reasons: Counter) -> list[Face]:
+        """The ``candidates`` from which the placed block at ``cell`` can be pulled off ``attach``
+        (`Worksite.removal`, with the block taken out once for all of them)."""
+        out = []
+        with self.work.without(cell):
+            for stance in candidates:
+                why = self.work.grip(stance, attach, holding=True)
+                if why is None:
+                    out.append(stance)
+                else:
+                    reasons[f"grip: {why}"] += 1
+        return out
 
     # ---- primitives ----------------------------------------------------------
     def _emit(self, robot: int, kind: str, purpose: str, stance: Face, nav: Navigation | None, *,
@@ -353,32 +364,31 @@ class TaskBuilder:
         operator at the nearest feed. It is pulled along ``pull`` (a unit offset: up, or sideways
         into an empty cell) or, if no stance grips it that way, along another free direction. The
         reverse of setting it against the face behind, so the grip is checked with the block held
-        and its cell empty (`Worksite.removal`)."""
+        and its cell empty (`Worksite.removal`); the stance must be one the robot can then carry
+        the block away from (not, say, the floor of a slot it can only leave empty-handed)."""
         self.layer = cell[2]
         block = next(t.block for t in reversed(self.tasks) if t.kind == "place" and t.cell == cell)
         robot = min(self.state.stance, key=lambda r: (manhattan(self.state.stance[r].cell, cell), r))
         self._clear(cell, self.state.robots_on(cell))
-        reasons: Counter = Counter()
-        stances = [f for f in self.ranked(robot, cell) if f.cell != cell]
-        pulls = [pull] + [d for d in PULLS if d != pull]
-        for d in pulls:
-            if self.state.occupied((cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])):
-                continue
-            attach = Face((cell[0] - d[0], cell[1] - d[1], cell[2] - d[2]), direction_of(d))
-            found = self._reach(robot, stances, attach, True, reasons, taking_out=cell) \
-                or self._taken_stance(robot, attach, reasons, taking_out=cell)
-            if found is not None:
-                break
-        else:
-            raise InfeasiblePlanError(f"scaffold block at {list(cell)}: robot {robot} has no stance to pull it "
-                                      f"out from ({_reasons(reasons)})", [cell])
-        self._emit(robot, "pick", "remove", found[0], found[1], cell=cell, attach=attach, block=block)
-        self.state.remove(cell)
-        self.work.remove(cell)
-        self.holding[robot] = block
         feed = min(self.site.feeds, key=lambda f: (manhattan((*f, 0), (*cell[:2], 0)), f))
         at = (feed[0], feed[1], self.state.height(feed))
         drop = top_face((at[0], at[1], at[2] - 1))
+        reasons: Counter = Counter()
+        stuck: set[Face] = set()                 # stances to pull it from that it cannot carry it away from
+        while True:
+            found = self._removal_stance(robot, cell, pull, reasons, stuck)
+            if found is None:
+                raise InfeasiblePlanError(f"scaffold block at {list(cell)}: robot {robot} has no stance to pull it "
+                                          f"out from ({_reasons(reasons)})", [cell])
+            (stance, nav), attach = found
+            if self._carries_away(robot, (stance, nav), cell, at, drop):
+                break
+            reasons[f"walk: no carrying walk from {stance} to feed {list(feed)}"] += 1
+            stuck.add(stance)
+        self._emit(robot, "pick", "remove", stance, nav, cell=cell, attach=attach, block=block)
+        self.state.remove(cell)
+        self.work.remove(cell)
+        self.holding[robot] = block
         found = self._reach(robot, self.ranked(robot, at), drop, True, reasons) \
             or self._taken_stance(robot, drop, reasons)
         if found is None:
@@ -386,6 +396,62 @@ class TaskBuilder:
                                       f"at feed {list(feed)} ({_reasons(reasons)})", [cell])
         self._emit(robot, "place", "return", found[0], found[1], cell=at, block=block)
         del self.holding[robot]
+
+    def _removal_stance(self, robot: int, cell: Cell, pull: Cell, reasons: Counter, stuck: Collection[Face]
+                        ) -> tuple[tuple[Face, Navigation | None], Face] | None:
+        """The stance (and walk) to pull the block at ``cell`` out from, not one of ``stuck``, and the
+        face it comes off (`take_out`): ``pull`` first, then the other free directions, each from
+        the column tops; then each from the faces off them (falsework under an overhang: only a
+        wall may line up with its pull)."""
+        tops = [f for f in self.ranked(robot, cell) if f.cell != cell and f not in stuck]
+        pulls = [pull] + [d for d in PULLS if d != pull]
+        free = [(d, Face((cell[0] - d[0], cell[1] - d[1], cell[2] - d[2]), direction_of(d))) for d in pulls
+                if not self.state.occupied((cell[0] + d[0], cell[1] + d[1], cell[2] + d[2]))]
+        for off_tops in (False, True):
+            for _, attach in free:
+                stances = tops if not off_tops else [
+                    f for f in self.stances.off_top(robot, attach, holding=True, remaining=self.remaining)
+                    if f.cell != cell and f not in stuck]
+                found = self._reach(robot, stances, attach, True, reasons, taking_out=cell)
+                if found is None and not off_tops:
+                    found = self._taken_stance(robot, attach, reasons, taking_out=cell)
+                if found is not None and found[0] not in stuck:
+                    return found, attach
+        return None
+
+    def _carries_away(self, robot: int, take: tuple[Face, Navigation | None], cell: Cell, at: Cell,
+                      drop: Face) -> bool:
+        """Could ``robot``, having taken the block at ``cell`` out from ``take``'s stance, carry it
+        to a stance that sets it down at ``at`` (on ``drop``), were the other robots out of its way?
+        Nothing is emitted."""
+        stance, nav = take
+        foot = nav.path.steps[-1].moving_foot if nav is not None and nav.path.steps else self.feet[robot]
+        with self.work.without(cell):
+            taken = [f for r, f in sorted(self.state.stance.items()) if r != robot and r not in self.holding]
+            goals = [g for g in [*self.ranked(robot, at), *taken] if self.work.grip(g, drop, holding=True) is None]
+            for goal in goals[:WALK_TRIES]:
+                try:
+                    self.work.walk(stance, goal, start_foot=foot, carry_foot=foot.other)
+                    return True
+                except NoPathError:
+                    continue
+            return False
+
+    @contextmanager
+    def _holding_at(self, robot: int, take: tuple[Face, Navigation | None]):
+        """Within: ``robot`` stands at ``take``'s stance, after its walk, holding a block (a stand-in)."""
+        here, foot = self.state.stance[robot], self.feet[robot]
+        nav = take[1]
+        self.state.move(robot, take[0])
+        if nav is not None and nav.path.steps:
+            self.feet[robot] = nav.path.steps[-1].moving_foot
+        self.holding[robot] = -1
+        try:
+            yield
+        finally:
+            del self.holding[robot]
+            self.feet[robot] = foot
+            self.state.move(robot, here)
 
     # ---- ferrying ------------------------------------------------------------
     def handoff_cells(self, u: int, s: int, ferry: FerryNetwork) -> Iterable[Cell]:
@@ -461,19 +527,8 @@ class TaskBuilder:
         attach = self.state.attach_face(target)
         if attach is None:
             return False
-        here, foot = self.state.stance[robot], self.feet[robot]
-        nav = take[1]
-        self.state.move(robot, take[0])
-        if nav is not None and nav.path.steps:
-            self.feet[robot] = nav.path.steps[-1].moving_foot
-        self.holding[robot] = -1
-        try:
-            found = self._reach(robot, self.ranked(robot, target), attach, True, Counter(), make_way=False)
-            return found is not None
-        finally:
-            del self.holding[robot]
-            self.feet[robot] = foot
-            self.state.move(robot, here)
+        with self._holding_at(robot, take):
+            return self._reach(robot, self.ranked(robot, target), attach, True, Counter(), make_way=False) is not None
 
     def _keep(self, cell: Cell) -> None:
         """Plan as if a block lay on the kept hand-off ``cell`` (a stand-in, serial -1)."""

@@ -48,6 +48,7 @@ trip; `ConstructionPlan.tasks()` lists every task in execution order.
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import math
@@ -59,7 +60,7 @@ import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InfeasiblePlanError, InvalidInputError
-from ..lattice import Cell, Structure
+from ..lattice import Cell, Structure, manhattan
 from ..navigation.surface import Surface
 from ..navigation.worksite import carry_climb
 from .achievability import require_achievable
@@ -69,7 +70,7 @@ from .divisions import DEFAULT_MILP_MAX_CELLS, METHODS, Division, DivisionSolve,
 from .ferry import FerryNetwork
 from .placement import is_buildable, placement_order
 from .reach import PlacementReach, placement_reach
-from .scaffold import Scaffold
+from .scaffold import Scaffold, removable
 from ..site import Site
 from .tasks import Task
 
@@ -78,6 +79,8 @@ log = logging.getLogger(__name__)
 SCAFFOLD_MARGIN = 3
 """Floor columns around a structure built with scaffold: a block pulled out sideways is gripped
 from a stance three columns out, in line with the pull (measured with `Worksite.removal`)."""
+REMOVAL_TRIES = 8
+"""Scaffold blocks tried in turn when the next one in the removal order cannot come out yet."""
 FEEDING = ("brigade", "lean")
 """brigade: the feeding division's robot carries each block to its border, robots hand it on
 (paper §IV-A); lean: a robot at the feed hands blocks out in place, builders fetch them, and a
@@ -364,8 +367,7 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     if scaffold is not None:
         builder.begin_round({}, {})
         first = len(builder.tasks)
-        for cell, pull in scaffold.removal:
-            builder.take_out(cell, pull)
+        _take_out(builder, structure, scaffold)
         tasks = tuple(builder.tasks[first:])
         pulled = [{"cell": list(t.cell), "pull": [c - a for c, a in zip(t.cell, t.attach.cell)]}
                   for t in tasks if t.purpose == "remove"]        # the way the robot can, found above
@@ -528,3 +530,32 @@ def _feeders(idle: Sequence[int], feeds: set[int], state, site: Site) -> dict[in
         out[f] = r
         free.discard(r)
     return out
+
+
+def _take_out(builder: TaskBuilder, structure: Structure, scaffold: Scaffold) -> None:
+    """Take the scaffold out in its removal order. When no robot can pull the next block out yet
+    (a neighbour is in the way of the one pull a stance lines up with), the blocks nearest it that
+    may come out now (`scaffold.removable`) are tried first, up to `REMOVAL_TRIES`, and it is tried
+    again after them. Once the order has changed, every removal is checked before it is tried."""
+    pulls = dict(scaffold.removal)
+    left = list(pulls)
+    standing = set(structure.cells) | set(scaffold.cells)
+    planned = True
+    while left:
+        head, rest = left[0], left[1:]
+        rest.sort(key=lambda c: manhattan(c, head))         # stable: the planned order among equals
+        first = [(head, pulls[head])] if planned else removable(standing, [head])
+        refused: InfeasiblePlanError | None = None
+        for cell, pull in itertools.islice(itertools.chain(first, removable(standing, rest)), REMOVAL_TRIES):
+            try:
+                builder.take_out(cell, pull)
+            except InfeasiblePlanError as exc:
+                refused = refused or exc
+                continue
+            planned = planned and cell == head
+            left.remove(cell)
+            standing.discard(cell)
+            break
+        else:
+            raise refused or InfeasiblePlanError(f"scaffold block at {list(head)}: none of the scaffold left "
+                                                 f"can come out without something falling", [head])

@@ -52,7 +52,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -288,11 +288,29 @@ def _column_under(cell: Cell, occupied: Collection[Cell]) -> list[Cell]:
     return out
 
 
+def _above_slots(column: list[Cell], occupied: Collection[Cell]) -> list[Cell]:
+    """The cells of ``column`` (top down, `_column_under`) above its highest cell deep in a slot
+    of the structure: blocks of it on two opposite sides, and the slot going on past both others."""
+    def slot(c: Cell, side: Cell) -> bool:
+        return all((c[0] + s * side[0], c[1] + s * side[1], c[2]) in occupied for s in (1, -1))
+
+    for k, c in enumerate(column):
+        for side, along in (((1, 0, 0), (0, 1, 0)), ((0, 1, 0), (1, 0, 0))):
+            if all(slot((c[0] + s * along[0], c[1] + s * along[1], c[2]), side) for s in (0, 1, -1)):
+                return column[:k]
+    return column
+
+
 def _falsework(structure: Structure, pulls: str) -> set[Cell]:
     """`column_scaffold` with ``every``, less the columns the bottom-up rule does not need that
-    could not come out again (in a closed cavity): dropped until the rest can."""
+    could not come out again (in a closed cavity): dropped until the rest can. Such a column
+    also ends above a cell deep in a slot of the structure (blocks of it on two opposite sides,
+    the slot going on past both others): a block there comes out only along the slot or up the
+    shaft the column leaves under the block it held, where no gripper reaches (the temple's
+    pediment); the block above it is set sideways instead."""
     needed = column_scaffold(structure)
-    cells = column_scaffold(structure, every=True)
+    occupied = set(structure.cells)
+    cells = needed | {c for cell in structure.cells for c in _above_slots(_column_under(cell, occupied), occupied)}
     while True:
         try:
             removal_order(structure, cells, pulls=pulls)
@@ -371,22 +389,32 @@ def removal_order(structure: Structure, scaffold: Iterable[Cell], *, pulls: str 
     faces. Raises `ScaffoldError` when some block cannot go."""
     left = set(scaffold)
     standing = set(structure.cells) | left
-    ways = PULLS if pulls == "any" else PULLS[:1]
     out: list[tuple[Cell, Cell]] = []
     while left:
-        air = _open_air(standing)
-        for c in sorted(left, key=lambda c: (-c[2], c[1], c[0])):
-            pull = next((d for d in ways if air((c[0] + d[0], c[1] + d[1], c[2] + d[2]))), None)
-            if pull is not None and _all_grounded(standing - {c}):
-                left.discard(c)
-                standing.discard(c)
-                out.append((c, pull))
-                break
-        else:
+        c, pull = next(removable(standing, sorted(left, key=lambda c: (-c[2], c[1], c[0])), pulls=pulls),
+                       (None, None))
+        if c is None:
             first = list(_sorted(left)[0])
             raise ScaffoldError(f"{len(left)} scaffold block(s) cannot be {_PULL_WORDS[pulls]} into the open "
                                 f"without something falling, first {first}", _sorted(left))
+        left.discard(c)
+        standing.discard(c)
+        out.append((c, pull))
     return tuple(out)
+
+
+def removable(standing: Collection[Cell], candidates: Iterable[Cell], *, pulls: str = "any"
+              ) -> Iterator[tuple[Cell, Cell]]:
+    """The ``candidates`` (scaffold blocks among ``standing``) that may come out now, in the order
+    given, each with its first free pull (`removal_order`'s rule: into the open air, and every
+    block left still holds to the floor)."""
+    standing = set(standing)
+    air = _open_air(standing)
+    ways = PULLS if pulls == "any" else PULLS[:1]
+    for c in candidates:
+        pull = next((d for d in ways if air((c[0] + d[0], c[1] + d[1], c[2] + d[2]))), None)
+        if pull is not None and _all_grounded(standing - {c}):
+            yield c, pull
 
 
 def _open_air(standing: set[Cell]):

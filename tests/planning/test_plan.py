@@ -369,3 +369,40 @@ def test_blueprint_plans(name, blueprint_dir):
     assert plan.blocks == entry["blocks"]
     replay(plan, s)
     check_structure_of_plan(plan)
+
+
+class _Remover:
+    """A stand-in for `TaskBuilder.take_out`: refuses ``cell`` while any of ``until`` is still in."""
+
+    def __init__(self, cell, until=()):
+        self.cell, self.until, self.tried, self.out = cell, set(until), [], []
+
+    def take_out(self, cell, pull):
+        self.tried.append(cell)
+        if cell == self.cell and (not self.until or self.until - set(self.out)):
+            raise InfeasiblePlanError(f"no stance pulls {list(cell)}", [cell])
+        self.out.append(cell)
+
+
+def test_scaffold_that_cannot_come_out_yet_goes_after_what_can():
+    """`plan._take_out`: when no robot can pull the next block of the removal order out, the
+    nearest ones that may come out now go first, and it is tried again after them; a removal
+    that would drop something (the `scaffold.removable` rule) is never tried."""
+    from smac_opt.planning.plan import _take_out
+    from smac_opt.planning.scaffold import Scaffold, removal_order
+
+    def scaffold(s, cells):
+        return Scaffold(tuple(cells), removal_order(s, cells), (), "test", "test", 0, None, 0.0)
+
+    s = Structure.from_cells([(0, 0, 0), (0, 0, 1)])
+    two = scaffold(s, [(1, 0, 1), (0, 1, 1)])                 # each held by the column alone
+    assert [c for c, _ in two.removal] == [(1, 0, 1), (0, 1, 1)]
+    builder = _Remover((1, 0, 1), until=[(0, 1, 1)])
+    _take_out(builder, s, two)
+    assert builder.out == [(0, 1, 1), (1, 0, 1)]
+    # a chain held through its near end: only the far end may go first; refused, nothing else is tried
+    chain = scaffold(s, [(1, 0, 1), (2, 0, 1), (3, 0, 1)])
+    builder = _Remover((3, 0, 1))
+    with pytest.raises(InfeasiblePlanError, match=r"no stance pulls \[3, 0, 1\]"):
+        _take_out(builder, s, chain)
+    assert builder.tried == [(3, 0, 1)] and builder.out == []

@@ -35,6 +35,7 @@ from smac_opt.planning.scaffold import (
     milp_scaffold,
     monotone_bound,
     plan_scaffold,
+    removable,
     removal_order,
 )
 
@@ -306,6 +307,37 @@ def test_removal_order_keeps_every_block_grounded(pulls):
     with pytest.raises(ScaffoldError, match=r"1 scaffold block\(s\) cannot be pulled out.*\[1, 1, 1\]"):
         removal_order(s, {(1, 1, 1)}, pulls=pulls)
 
+
+
+def test_removable_yields_in_the_given_order_only_what_may_come_out_now():
+    # the chain above: (1,0,1) and (2,0,1) would drop what lies beyond them while (3,0,1) stands
+    s = Structure.from_cells(column(0, 0, 2))
+    scaffold = [(1, 0, 1), (2, 0, 1), (3, 0, 1)]
+    standing = set(s.cells) | set(scaffold)
+    assert list(removable(standing, scaffold)) == [((3, 0, 1), UP)]
+    assert list(removable(standing - {(3, 0, 1)}, scaffold[:2])) == [((2, 0, 1), UP)]
+    covered = standing | {(2, 0, 2), (3, 0, 2)}                  # on top of it: only sideways
+    assert list(removable(covered, [(3, 0, 1)])) == [((3, 0, 1), (1, 0, 0))]
+    assert list(removable(set(CAVITY) | {(1, 1, 1)}, [(1, 1, 1)])) == []
+
+
+def test_falsework_ends_above_a_cell_deep_in_a_slot():
+    """The temple's pediment in small: a roof (layer 2) over a groove along x in layer 1 (blocks
+    on both sides in y). Falsework in the groove could come out only along it, or up the shaft
+    under the roof: no gripper reaches there, so only the groove's two open ends hold a column
+    and the roof's middle is set sideways. Both ends come out along the groove."""
+    floor = [(x, y, 0) for x in range(5) for y in range(3)]
+    sides = [(x, y, 1) for x in range(5) for y in (0, 2)]
+    roof = [(x, y, 2) for x in range(5) for y in range(3)]
+    s = Structure.from_cells(floor + sides + roof)
+    sc = plan_scaffold(s, method="falsework")
+    assert set(sc.cells) == {(0, 1, 1), (4, 1, 1)}
+    assert buildable(set(s.cells) | set(sc.cells)) == set(s.cells) | set(sc.cells)
+    assert dict(sc.removal) == {(0, 1, 1): (-1, 0, 0), (4, 1, 1): (1, 0, 0)}
+    replay_removal(set(s.cells), sc, "any")
+    # a doorway one block deep is no slot to stay out of: its column stays
+    door = Structure.from_cells(column(0, 0, 2) + column(2, 0, 2) + [(0, 0, 2), (1, 0, 2), (2, 0, 2)])
+    assert set(plan_scaffold(door, method="falsework").cells) == {(1, 0, 0), (1, 0, 1)}
 
 # ---- brute force on tiny random structures ------------------------------------------------------
 @st.composite
