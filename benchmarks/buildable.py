@@ -2,6 +2,7 @@
 
     python benchmarks/buildable.py table [--robots 1,2,4,8] [--faults step=0.2,loss=0.05] [--stop]
                                          [--links paper|smac_code] [--only NAME,...] [--no-repair]
+                                         [--from-rung RUNG]
     python benchmarks/buildable.py corpus [--n 200] [--robots 2]
     python benchmarks/buildable.py pyramid
 
@@ -30,7 +31,7 @@ from pathlib import Path
 from smac_opt import InchwormGeometry, structures
 from smac_opt.errors import SmacError
 from smac_opt.planning import is_achievable, plan_construction
-from smac_opt.planning.repair import plan_repaired
+from smac_opt.planning.repair import RUNGS, plan_repaired
 from smac_opt.sim import Faults, replay, simulate
 from smac_opt.site import Site
 
@@ -38,15 +39,17 @@ BLUEPRINTS = Path(__file__).resolve().parents[2] / "shared" / "blueprints"
 
 
 def run_one(name: str, structure, robots: int, faults: str | None = None, stop_fraction: float | None = None,
-            links: str = "paper", repair: bool = True) -> dict:
+            links: str = "paper", repair: bool = True, from_rung: str = "none") -> dict:
     """Plan and simulate once (``links``: "paper" or "smac_code"; ``repair``: a refused plan is
-    planned again with temporary blocks, `planning.repair`); a dict row for the tables."""
+    planned again with temporary blocks, `planning.repair`, climbing its ladder from
+    ``from_rung``); a dict row for the tables."""
     row = {"name": name, "blocks": len(structure), "robots": robots, "rung": "none", "temporary": 0}
     t0 = time.perf_counter()
     geometry = getattr(InchwormGeometry, links)()
     try:
         if repair:
-            repaired = plan_repaired(structure, robots, divisions="graph", name=name, geometry=geometry)
+            repaired = plan_repaired(structure, robots, divisions="graph", name=name, geometry=geometry,
+                                     rungs=RUNGS[RUNGS.index(from_rung):])
             plan = repaired.plan
             row.update(rung=repaired.rung, temporary=0 if repaired.scaffold is None else len(repaired.scaffold.cells))
         else:
@@ -107,12 +110,13 @@ def _jobs(fn, args: list[tuple], jobs: int):
 
 
 def table(robot_counts: list[int], faults: str | None, stop: bool, jobs: int, links: str, only: str | None,
-          repair: bool = True) -> None:
+          repair: bool = True, from_rung: str = "none") -> None:
     print(f"# blueprints and built-ins x robots {robot_counts}, {links} links, faults {faults or 'none'}"
           f"{', robot 0 stops at 1/3 of the run' if stop else ''} - Python {platform.python_version()}")
     print(f"{'structure':>16} {'blocks':>5} {'n':>3}  outcome   placed/req  makespan     wall")
     names = None if only is None else set(only.split(","))
-    args = [(name, s, n, faults, 1 / 3 if stop and n > 1 else None, links, repair) for name, s in named_structures()
+    args = [(name, s, n, faults, 1 / 3 if stop and n > 1 else None, links, repair, from_rung)
+            for name, s in named_structures()
             for n in robot_counts if names is None or name in names]
     for r in _jobs(run_one, args, jobs):
         print(_row_text(r), flush=True)
@@ -176,10 +180,12 @@ def main() -> None:
     parser.add_argument("--links", choices=("paper", "smac_code"), default="paper")
     parser.add_argument("--only", default=None, help="structure names, comma-separated")
     parser.add_argument("--no-repair", action="store_true", help="refuse instead of planning with temporary blocks")
+    parser.add_argument("--from-rung", choices=RUNGS, default="none",
+                        help="climb the repair ladder from this rung (the cheaper ones known to be refused)")
     a = parser.parse_args()
     counts = [int(v) for v in a.robots.split(",")]
     if a.what == "table":
-        table(counts, a.faults, a.stop, a.jobs, a.links, a.only, not a.no_repair)
+        table(counts, a.faults, a.stop, a.jobs, a.links, a.only, not a.no_repair, a.from_rung)
     elif a.what == "corpus":
         corpus_run(a.n, counts[0], a.jobs)
     else:

@@ -88,10 +88,13 @@ class Worksite:
             self.loose[cell] = block
             self._loose_faces.update(Face(cell, d) for d in DIRECTIONS)
         else:
-            self.placed.add(cell)
-            i, j = cell[0] - self.floor.x0, cell[1] - self.floor.y0
-            if 0 <= i < self.floor.shape[0] and 0 <= j < self.floor.shape[1]:
-                self.heights[i, j] = max(self.heights[i, j], cell[2] + 1)
+            self._place(cell)
+
+    def _place(self, cell: Cell) -> None:
+        self.placed.add(cell)
+        i, j = cell[0] - self.floor.x0, cell[1] - self.floor.y0
+        if 0 <= i < self.floor.shape[0] and 0 <= j < self.floor.shape[1]:
+            self.heights[i, j] = max(self.heights[i, j], cell[2] + 1)
 
     def take(self, cell: Cell) -> None:
         """The loose block at ``cell`` is picked up."""
@@ -134,12 +137,15 @@ class Worksite:
 
     @contextmanager
     def without(self, cell: Cell):
-        """Within: the placed block at ``cell`` taken out (to check what its removal needs)."""
+        """Within: the placed block at ``cell`` taken out (to check what its removal needs). The
+        graph before is restored after, object and all, so what was built for it is reused."""
+        graph = self.graph
         self.remove(cell)
         try:
             yield
         finally:
-            self.add(cell)
+            self._place(cell)
+            self.navigator.update(graph)
 
     def walk(self, start: Face, goal: Face, *, carry_foot: Foot | None = None, start_foot: Foot = Foot.ONE,
              start_source: Face | None = None, occupied: Iterable[Face] = (), motions: bool = False

@@ -95,15 +95,19 @@ def rung_scaffold(structure: Structure, rung: str, *, geometry: InchwormGeometry
 
 def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str | Column] | None = None,
                   seed: int = 0, geometry: InchwormGeometry | None = None, name: str = "structure",
-                  time_limit: float = 10.0, margin: int = 1, **options) -> Repaired:
+                  time_limit: float = 10.0, margin: int = 1, rungs: Sequence[str] = RUNGS, **options) -> Repaired:
     """Plan ``structure`` with ``robots``, repaired with temporary blocks if it is refused
-    (module docstring), on a site with ``margin`` floor cells (`site_for`). ``options`` go to
-    `plan_construction`. Raises `InfeasiblePlanError` when no rung plans (the first rung's
-    reason, then the others'), and `UnachievableStructureError` as `plan_construction` does."""
+    (module docstring), on a site with ``margin`` floor cells (`site_for`); ``rungs``: the
+    rungs to try, in order (`RUNGS`, or a part of it where the cheaper ones are known to be
+    refused). ``options`` go to `plan_construction`. Raises `InfeasiblePlanError` when no rung
+    plans (the first rung's reason, then the others'), and `UnachievableStructureError` as
+    `plan_construction` does."""
+    if not rungs or any(r not in RUNGS for r in rungs):
+        raise InvalidInputError(f"rungs {list(rungs)!r}: choose among {', '.join(RUNGS)}")
     attempts: list[Attempt] = []
     first: InfeasiblePlanError | None = None
     tried: set[tuple] = set()
-    for rung in RUNGS:
+    for rung in rungs:
         try:
             scaffold = rung_scaffold(structure, rung, geometry=geometry, time_limit=time_limit, name=name)
             cells = () if scaffold is None else scaffold.cells
@@ -125,5 +129,7 @@ def plan_repaired(structure: Structure, robots: int = 4, *, feeds: Sequence[str 
             attempts.append(Attempt(rung, f"its temporary blocks do not fit the site: {exc}"))
         else:
             return Repaired(plan, scaffold, (*attempts, Attempt(rung)))
-    others = "; ".join(f"{a.rung}: {a.refused}" for a in attempts[1:])   # the plain plan was refused: first
+    if first is None:                                    # only rungs whose temporary blocks do not exist
+        raise InfeasiblePlanError("; ".join(f"{a.rung}: {a.refused}" for a in attempts))
+    others = "; ".join(f"{a.rung}: {a.refused}" for a in attempts if a.refused != str(first))
     raise InfeasiblePlanError(f"{first} (also refused with {others})", first.cells)

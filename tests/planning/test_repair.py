@@ -12,7 +12,7 @@ import json
 import pytest
 
 from smac_opt import structures
-from smac_opt.errors import InfeasiblePlanError, UnachievableStructureError
+from smac_opt.errors import InfeasiblePlanError, InvalidInputError, UnachievableStructureError
 from smac_opt.lattice import Structure
 from smac_opt.planning import plan_construction
 from smac_opt.planning.repair import RUNGS, plan_repaired, rung_scaffold, site_for
@@ -121,6 +121,19 @@ def test_a_feed_the_stairs_would_cover_refuses_that_rung_not_the_input():
     with pytest.raises(InfeasiblePlanError, match=r"stairs: its temporary blocks do not fit the site: feed"):
         plan_repaired(tower, 2, feeds=[feed], name="tower", divisions="graph")
 
+
+
+def test_the_ladder_may_start_higher_and_names_an_unknown_rung(arch):
+    """``rungs``: where the cheaper rungs are known to be refused (a large blueprint), the ladder
+    starts higher and plans as the full one does from there."""
+    s, full = arch
+    part = plan_repaired(s, 2, name="arch", divisions="graph", rungs=RUNGS[RUNGS.index(full.rung):])
+    assert [a.rung for a in part.attempts] == [full.rung]
+    assert [t.to_dict() for t in part.plan.tasks()] == [t.to_dict() for t in full.plan.tasks()]
+    with pytest.raises(InfeasiblePlanError, match=r"at \[0, 0, 2\]"):     # the plain rung alone: refused
+        plan_repaired(s, 2, name="arch", divisions="graph", rungs=["none"])
+    with pytest.raises(InvalidInputError, match="rungs \\['scaffold'\\]: choose among none, stairs"):
+        plan_repaired(s, 2, name="arch", rungs=["scaffold"])
 
 def test_what_the_bottom_up_rule_refuses_is_not_repaired():
     """Its scaffold is the user's choice (`plan_scaffold`, --scaffold): refused as before."""
