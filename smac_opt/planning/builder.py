@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from contextlib import contextmanager
 from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
 from ..design.geometry import InchwormGeometry
@@ -405,10 +404,10 @@ class TaskBuilder:
         wall may line up with its pull)."""
         tops = [f for f in self.ranked(robot, cell) if f.cell != cell and f not in stuck]
         pulls = [pull] + [d for d in PULLS if d != pull]
-        free = [(d, Face((cell[0] - d[0], cell[1] - d[1], cell[2] - d[2]), direction_of(d))) for d in pulls
+        free = [Face((cell[0] - d[0], cell[1] - d[1], cell[2] - d[2]), direction_of(d)) for d in pulls
                 if not self.state.occupied((cell[0] + d[0], cell[1] + d[1], cell[2] + d[2]))]
         for off_tops in (False, True):
-            for _, attach in free:
+            for attach in free:
                 stances = tops if not off_tops else [
                     f for f in self.stances.off_top(robot, attach, holding=True, remaining=self.remaining)
                     if f.cell != cell and f not in stuck]
@@ -436,22 +435,6 @@ class TaskBuilder:
                 except NoPathError:
                     continue
             return False
-
-    @contextmanager
-    def _holding_at(self, robot: int, take: tuple[Face, Navigation | None]):
-        """Within: ``robot`` stands at ``take``'s stance, after its walk, holding a block (a stand-in)."""
-        here, foot = self.state.stance[robot], self.feet[robot]
-        nav = take[1]
-        self.state.move(robot, take[0])
-        if nav is not None and nav.path.steps:
-            self.feet[robot] = nav.path.steps[-1].moving_foot
-        self.holding[robot] = -1
-        try:
-            yield
-        finally:
-            del self.holding[robot]
-            self.feet[robot] = foot
-            self.state.move(robot, here)
 
     # ---- ferrying ------------------------------------------------------------
     def handoff_cells(self, u: int, s: int, ferry: FerryNetwork) -> Iterable[Cell]:
@@ -527,8 +510,19 @@ class TaskBuilder:
         attach = self.state.attach_face(target)
         if attach is None:
             return False
-        with self._holding_at(robot, take):
-            return self._reach(robot, self.ranked(robot, target), attach, True, Counter(), make_way=False) is not None
+        here, foot = self.state.stance[robot], self.feet[robot]
+        nav = take[1]
+        self.state.move(robot, take[0])
+        if nav is not None and nav.path.steps:
+            self.feet[robot] = nav.path.steps[-1].moving_foot
+        self.holding[robot] = -1
+        try:
+            found = self._reach(robot, self.ranked(robot, target), attach, True, Counter(), make_way=False)
+            return found is not None
+        finally:
+            del self.holding[robot]
+            self.feet[robot] = foot
+            self.state.move(robot, here)
 
     def _keep(self, cell: Cell) -> None:
         """Plan as if a block lay on the kept hand-off ``cell`` (a stand-in, serial -1)."""

@@ -320,7 +320,8 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
     is checked with the kinematics and Face* as the plan is made; see `builder`).
 
     ``scaffold`` (`planning.scaffold.plan_scaffold` of ``structure``): its blocks are built with
-    the structure, layer by layer, and taken out in its removal order once everything is built;
+    the structure, layer by layer, and taken out in its removal order once everything is built
+    (a block no robot can pull out yet waits for the ones nearest it, `_take_out`);
     ``blocks`` then counts every placement, scaffold included. ``feeding``: "brigade" (paper)
     or "lean" (module docstring, step 4).
     """
