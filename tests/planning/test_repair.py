@@ -135,6 +135,27 @@ def test_the_ladder_may_start_higher_and_names_an_unknown_rung(arch):
     with pytest.raises(InvalidInputError, match="rungs \\['scaffold'\\]: choose among none, stairs"):
         plan_repaired(s, 2, name="arch", rungs=["scaffold"])
 
+
+def test_a_roof_over_a_groove_builds_on_falsework_at_its_open_ends_only():
+    """The temple's pediment in small (`scaffold._falsework`): falsework only where the groove
+    under the roof opens, the roof's middle set sideways, both columns pulled out along the
+    groove from the floor; the run replays clean and leaves exactly the blueprint."""
+    from smac_opt.planning.scaffold import plan_scaffold
+
+    s = Structure.from_cells([(x, y, 0) for x in range(5) for y in range(3)]
+                             + [(x, y, 1) for x in range(5) for y in (0, 2)]
+                             + [(x, y, 2) for x in range(5) for y in range(3)])
+    scaffold = plan_scaffold(s, method="falsework")
+    assert set(scaffold.cells) == {(0, 1, 1), (4, 1, 1)}
+    plan = plan_construction(s, site=site_for(s, 1, scaffold=scaffold), scaffold=scaffold, name="groove",
+                             divisions="graph")
+    sideways = [t for t in plan.tasks() if t.purpose == "build" and t.cell[2] == 2 and t.attach.cell[2] == 2]
+    assert {t.cell for t in sideways} >= {(x, 1, 2) for x in (1, 2, 3)}        # nothing under them
+    result = simulate(plan)
+    report = replay(result.events)
+    assert result.success and report.ok, report.first()
+    assert final_cells(result.events) == set(s.cells)
+
 def test_what_the_bottom_up_rule_refuses_is_not_repaired():
     """Its scaffold is the user's choice (`plan_scaffold`, --scaffold): refused as before."""
     with pytest.raises(UnachievableStructureError, match=r"\[3, 0, 1\]"):
