@@ -545,9 +545,10 @@ def _take_out(builder: TaskBuilder, structure: Structure, scaffold: Scaffold) ->
     while left:
         head, rest = left[0], left[1:]
         rest.sort(key=lambda c: manhattan(c, head))         # stable: the planned order among equals
-        first = [(head, pulls[head])] if planned else removable(standing, [head])
+        checked = removable(standing, rest) if planned else removable(standing, [head, *rest])
+        candidates = itertools.chain([(head, pulls[head])] if planned else [], checked)
         refused: InfeasiblePlanError | None = None
-        for cell, pull in itertools.islice(itertools.chain(first, removable(standing, rest)), REMOVAL_TRIES):
+        for cell, pull in itertools.islice(candidates, REMOVAL_TRIES):
             try:
                 builder.take_out(cell, pull)
             except InfeasiblePlanError as exc:

@@ -271,10 +271,12 @@ def column_scaffold(structure: Structure, *, every: bool = False) -> set[Cell]:
     or the floor: every hanging cell is then set down on the block under it, as the paper's
     builder sets blocks, and only the scaffold comes out sideways. ``every``: under every block
     with nothing below it, overhangs the bottom-up rule accepts included (falsework, as under
-    an arch being built), so that no block at all is set sideways."""
+    an arch being built), so that no block is set sideways but above a cell deep in a slot of
+    the structure, where each column ends (`_above_slots`)."""
     occupied = set(structure.cells)
-    return {c for cell in (structure.cells if every else unsupported_cells(structure))
-            for c in _column_under(cell, occupied)}
+    if every:
+        return {c for cell in structure.cells for c in _above_slots(_column_under(cell, occupied), occupied)}
+    return {c for cell in unsupported_cells(structure) for c in _column_under(cell, occupied)}
 
 
 def _column_under(cell: Cell, occupied: Collection[Cell]) -> list[Cell]:
@@ -309,8 +311,7 @@ def _falsework(structure: Structure, pulls: str) -> set[Cell]:
     shaft the column leaves under the block it held, where no gripper reaches (the temple's
     pediment); the block above it is set sideways instead."""
     needed = column_scaffold(structure)
-    occupied = set(structure.cells)
-    cells = needed | {c for cell in structure.cells for c in _above_slots(_column_under(cell, occupied), occupied)}
+    cells = needed | column_scaffold(structure, every=True)
     while True:
         try:
             removal_order(structure, cells, pulls=pulls)
