@@ -4,8 +4,10 @@ For each step of a `FacePath`:
 
 1. *retreat*: the swinging foot lifts straight along its face normal to the
    disengaged pose (IK at a few stand-offs, the branch kept continuous);
-2. *transfer*: OMPL plans from the disengaged pose to the pose above the
-   goal, with the FCL model of the anchored stance as validity checker;
+2. *transfer*: from the disengaged pose to the pose above the goal, a
+   straight line in joint space where the FCL model of the anchored stance
+   finds it collision-free, else a path OMPL plans with that model as
+   validity checker;
 3. *approach*: straight down the goal's normal to the engaged pose;
 4. the joint path is timed by the OSQP minimum-time QP (`timing`) at the
    paper's 30 deg/s and the sizing ramp; Pinocchio RNEA along it gives the
@@ -13,12 +15,14 @@ For each step of a `FacePath`:
 
 Motions are cached like step checks: by the relative step and the
 occupancy of the cells the motion passes near, so repeated geometry costs
-nothing. The time of a step adds the gripper's engage and disengage times,
+nothing; where blocks near it changed, a cached motion is checked again and
+reused if it is still collision-free. The time of a step adds the gripper's engage and disengage times,
 20 s and 10 s on average in the paper (§V-B).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections.abc import Iterable
@@ -112,6 +116,7 @@ class Navigator:
         self.engage_s, self.disengage_s = float(engage_s), float(disengage_s)
         self._motions: dict = {}
         self._models: dict = {}
+        self._peaks: dict = {}              # (model key, id(trajectory)) -> (trajectory, peak torques)
         self.ompl_calls = 0
         self.motion_cache_hits = 0
 
@@ -159,26 +164,45 @@ class Navigator:
         key = (step.base_foot, step.carrying, rel_s, to_relative_dock(Dock(step.target, 0), anchor),
                None if q_from is None else tuple(np.round(q_from, 6)), step.q_above, step.q_engaged)
         occupied = self.facestar.graph.occupied
-        for offsets, occupancy, trajectory in self._motions.get(key, ()):
+        entries = self._motions.setdefault(key, [])
+        for offsets, occupancy, trajectory, _ in entries:
             if np.array_equal(occupied(origin + offsets @ R.T), occupancy):
                 self.motion_cache_hits += 1
                 return StepMotion(step, trajectory, self._peak_torque(step, trajectory), False)
         checker = self.checker.stance_checker(step)
-        pieces = []
-        if q_from is not None and step.q_disengaged is not None:
-            pieces.append(self._straight(step, step.source, q_from, lifting=True))
-        transfer_from = pieces[-1][-1] if pieces else np.asarray(step.q_above)
-        if not np.allclose(transfer_from, step.q_above):
-            self.ompl_calls += 1
+        tried = set()
+        for offsets, _, trajectory, waypoints in entries:   # blocks near it changed: is it still clear?
+            if id(trajectory) in tried:
+                continue
+            tried.add(id(trajectory))
+            if self._clear(checker, waypoints):
+                self.motion_cache_hits += 1
+                entries.append((offsets, occupied(origin + offsets @ R.T), trajectory, waypoints))
+                return StepMotion(step, trajectory, self._peak_torque(step, trajectory), False)
+        lift = [self._straight(step, step.source, q_from, lifting=True)] \
+            if q_from is not None and step.q_disengaged is not None else []
+        above = np.asarray(step.q_above)
+        start = lift[-1][-1] if lift else above
+        drop = self._straight(step, step.target, above, lifting=False)
+        line = [] if np.allclose(start, above) else [np.stack([start, above])]
+        waypoints = _joined([*lift, *line, drop])
+        if not self._clear(checker, waypoints):
+            if not line:
+                self._collides(step, checker, waypoints)        # the lift or the approach
+            coarse = dataclasses.replace(self.motion, resolution=max(self.motion.search_resolution,
+                                                                     self.motion.resolution))
             limits = np.asarray(self.geometry.joint_limits)
-            path = plan_joint_path(checker.is_free, transfer_from, step.q_above, limits, config=self.motion, seed=seed)
-            pieces.append(path.waypoints)
-        pieces.append(self._straight(step, step.target, np.asarray(step.q_above), lifting=False))
-        waypoints = np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]])
-        self._verify(step, checker, waypoints)
+            for config in dict.fromkeys([coarse, self.motion]):   # OMPL, coarse first, fine if that collides
+                self.ompl_calls += 1
+                path = plan_joint_path(checker.is_free, start, above, limits, config=config, seed=seed)
+                waypoints = _joined([*lift, path.waypoints, drop])
+                if self._clear(checker, waypoints):
+                    break
+            else:
+                self._collides(step, checker, waypoints)
         trajectory = time_parameterize(waypoints, self.limits)
         offsets = self._region(step, waypoints)
-        self._motions.setdefault(key, []).append((offsets, occupied(origin + offsets @ R.T), trajectory))
+        entries.append((offsets, occupied(origin + offsets @ R.T), trajectory, waypoints))
         return StepMotion(step, trajectory, self._peak_torque(step, trajectory), True)
 
     # ---- pieces --------------------------------------------------------------------------------
@@ -201,26 +225,37 @@ class Navigator:
             out.append(q)
         return np.array(out)
 
-    def _verify(self, step: StepPlan, checker, waypoints: np.ndarray) -> None:
-        """Every point of the dense path, but the engaged ends, must be collision free."""
+    def _clear(self, checker, waypoints: np.ndarray) -> bool:
+        """Every point of the dense path, but the engaged ends, is collision free."""
         dense = densify(waypoints, self.motion.resolution)
-        free = checker.is_free_many(dense[1:-1]) if len(dense) > 2 else np.ones(0, bool)
-        if not free.all():
-            k = int(np.argmin(free)) + 1
-            raise NoPathError(f"step {step.anchor} -> {step.target}: motion collides at "
-                              f"{np.round(dense[k], 3).tolist()}")
+        return len(dense) <= 2 or bool(checker.is_free_many(dense[1:-1]).all())
+
+    def _collides(self, step: StepPlan, checker, waypoints: np.ndarray) -> None:
+        """Raise `NoPathError` naming the first colliding point of a path `_clear` refused."""
+        dense = densify(waypoints, self.motion.resolution)
+        k = int(np.argmin(checker.is_free_many(dense[1:-1]))) + 1
+        raise NoPathError(f"step {step.anchor} -> {step.target}: motion collides at {np.round(dense[k], 3).tolist()}")
 
     def _region(self, step: StepPlan, waypoints: np.ndarray) -> np.ndarray:
         dense = densify(waypoints, self.motion.resolution)
         return self.checker.region(dense, step.base_foot, step.carrying)
 
     def _peak_torque(self, step: StepPlan, trajectory: JointTrajectory) -> tuple[float, ...]:
+        """Peak |joint torque| (N m) along ``trajectory``, by RNEA on the model docked as ``step``'s
+        anchor is (gravity along its face); kept per trajectory and model, as motions are reused."""
         key = (step.anchor.direction, step.base_foot, step.carrying)
+        known = self._peaks.get((key, id(trajectory)))
+        if known is None:
+            known = self._peaks[key, id(trajectory)] = (trajectory, self._rnea_peak(key, trajectory))
+        return known[1]
+
+    def _rnea_peak(self, key, trajectory: JointTrajectory) -> tuple[float, ...]:
+        _, base_foot, carrying = key
         if key not in self._models:
-            base = Stance(Dock(Face((0, 0, 0), step.anchor.direction), 0), step.base_foot, step.carrying)
+            base = Stance(Dock(Face((0, 0, 0), key[0]), 0), base_foot, carrying)
             self._models[key] = build_pinocchio_model(self.geometry, self.masses,
                                                       base_pose=base.base_sole(self.geometry.block_side),
-                                                      base_foot=step.base_foot, carrying=step.carrying)
+                                                      base_foot=base_foot, carrying=carrying)
         robot = self._models[key]
         t, q, qd = trajectory.t, trajectory.q, trajectory.qd
         if len(t) < 2:
@@ -228,3 +263,8 @@ class Navigator:
         qdd = np.gradient(qd, t, axis=0)
         tau = np.array([robot.rnea(q[i], qd[i], qdd[i]) for i in range(len(t))])
         return tuple(np.abs(tau).max(axis=0).tolist())
+
+
+def _joined(pieces: list[np.ndarray]) -> np.ndarray:
+    """Consecutive joint polylines as one (each starts where the one before ends)."""
+    return np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]])

@@ -8,6 +8,7 @@ import pytest
 from smac_opt import structures
 from smac_opt.design import InchwormGeometry
 from smac_opt.design.mass import MassBudget
+from smac_opt.errors import NoPathError
 from smac_opt.kinematics import CollisionChecker, CollisionWorld, Dock, Stance, build_pinocchio_model
 from smac_opt.kinematics.docking import Carry, Foot
 from smac_opt.lattice import Direction as D
@@ -113,9 +114,50 @@ def test_repeated_queries_reuse_motions():
     nav = Navigator(structures.plane(10, 10), G)
     first = nav.navigate(Face((0, 0, 0), D.PZ), Face((9, 9, 0), D.PZ))
     second = nav.navigate(Face((0, 0, 0), D.PZ), Face((9, 9, 0), D.PZ))
-    assert first.ompl_calls >= 1 and second.ompl_calls == 0
+    assert first.motion_cache_hits < len(first.motions) and second.ompl_calls == 0
     assert second.motion_cache_hits == len(second.motions)
     assert [m.trajectory.duration for m in first.motions] == [m.trajectory.duration for m in second.motions]
+
+
+def test_a_clear_straight_transfer_needs_no_ompl_a_blocked_one_does(climb):
+    # the pyramid climb: flat steps swing straight over clear top faces; steps up the pyramid's
+    # 1-block risers would sweep the foot through the riser on a straight line, so OMPL plans them
+    assert 1 <= climb.ompl_calls < len(climb.motions)
+
+
+@pytest.mark.parametrize("collides", [False, True])
+def test_a_cached_motion_is_reused_where_the_blocks_near_it_changed_only_if_still_clear(collides):
+    # the second step of a walk on a plane; then a block appears among the cells its motion passes
+    # near. The cached motion is reused only if it is still collision-free there (by a fresh FCL
+    # check here), else a new one is planned, and it is collision-free
+    plane = structures.plane(8, 8)
+    nav = Navigator(plane, G, seed=0)
+    first_step, step = nav.facestar.path(Face((0, 0, 0), D.PZ), Face((6, 0, 0), D.PZ)).steps[:2]
+    q_from = np.asarray(first_step.q_engaged)
+    first = nav.step_motion(step, q_from)
+    before = nav.facestar.graph
+    origin, R = np.asarray(step.anchor.cell), Dock(step.anchor, 0).rotation()
+    (entry,) = next(v for v in nav._motions.values() if v)
+    near = sorted({tuple(int(v) for v in c) for c in origin + entry[0] @ R.T} - set(plane.cells))
+    tried = 0
+    for cell in (c for c in near if c[2] >= 0 and c != step.target.cell):
+        graph = before.with_block(cell)
+        fresh = Navigator(graph, G).checker.stance_checker(step)
+        if bool(fresh.is_free_many(first.trajectory.q[1:-1]).all()) == collides:
+            continue
+        nav.update(graph)
+        hits = nav.motion_cache_hits
+        try:
+            again = nav.step_motion(step, q_from)
+        except NoPathError:      # the block is in the way of the lift or the approach too
+            nav.update(before)
+            continue
+        tried += 1
+        assert again.planned == collides and (nav.motion_cache_hits == hits + 1) == (not collides)
+        assert (again.trajectory is first.trajectory) == (not collides)
+        assert fresh.is_free_many(again.trajectory.q[1:-1]).all()
+        break
+    assert tried == 1, "no cell near the motion of the kind wanted"
 
 
 def pinocchio_peaks(m, *, carrying=None, anchor=None):
@@ -184,9 +226,9 @@ def test_a_step_without_a_motion_is_searched_around(monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(navigator, "plan_joint_path", first_fails)
-    nav = Navigator(structures.plane(8, 8), G)
-    plain = Navigator(structures.plane(8, 8), G).facestar.path(Face((0, 0, 0), D.PZ), Face((7, 7, 0), D.PZ))
-    result = nav.navigate(Face((0, 0, 0), D.PZ), Face((7, 7, 0), D.PZ))
+    nav = Navigator(PYRAMID, G, seed=3)            # its climb needs OMPL (a straight swing hits a riser)
+    plain = Navigator(PYRAMID, G, seed=3).facestar.path(START, TOP)
+    result = nav.navigate(START, TOP)
     assert result.replans == 1
-    assert result.path.steps[-1].target == Face((7, 7, 0), D.PZ)
+    assert result.path.steps[-1].target == TOP
     assert [s.target for s in result.path.steps] != [s.target for s in plain.steps]
