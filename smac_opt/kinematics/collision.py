@@ -372,6 +372,20 @@ class CollisionChecker:
         R, c = self._place(chain_frames(self._chain, qc))
         return np.array([self._free_placed(R[k], c[k]) for k in range(len(qc))], dtype=bool)
 
+    def all_free(self, Q, stride: int = 8) -> bool:
+        """Every row of ``Q`` (N, 5) `is_free`: as ``is_free_many(Q).all()``, but every ``stride``-th
+        row first and stopping at the first collision (a dense path that collides usually does
+        so over a stretch, found in the sparse pass)."""
+        qc = self._chain.to_chain(as_configurations(Q))
+        if qc.ndim != 2:
+            raise InvalidInputError(f"all_free takes an (N, 5) array, got shape {qc.shape}")
+        if not self._static_ok:
+            return len(qc) == 0
+        R, c = self._place(chain_frames(self._chain, qc))
+        order = np.concatenate([np.arange(0, len(qc), stride),
+                                np.flatnonzero(np.arange(len(qc)) % stride)]) if stride > 1 else range(len(qc))
+        return all(self._free_placed(R[k], c[k]) for k in order)
+
     def contacts(self, q) -> tuple[Contact, ...]:
         """Every colliding pair at ``q`` (slow; for diagnostics and tests)."""
         qc = self._chain.to_chain(as_configurations(q))

@@ -228,7 +228,7 @@ class Navigator:
     def _clear(self, checker, waypoints: np.ndarray) -> bool:
         """Every point of the dense path, but the engaged ends, is collision free."""
         dense = densify(waypoints, self.motion.resolution)
-        return len(dense) <= 2 or bool(checker.is_free_many(dense[1:-1]).all())
+        return len(dense) <= 2 or checker.all_free(dense[1:-1])
 
     def _collides(self, step: StepPlan, checker, waypoints: np.ndarray) -> None:
         """Raise `NoPathError` naming the first colliding point of a path `_clear` refused."""

@@ -138,6 +138,10 @@ def test_only_surface_blocks_enter_the_broadphase_and_batches_agree(paper):
     batch = ck.is_free_many(Q)
     assert np.array_equal(batch, [ck.is_free(q) for q in Q])
     assert 0.05 < batch.mean() < 0.95                            # the sample has both kinds
+    for k in range(0, 300, 7):                                    # all_free: the same verdict, in any stride
+        rows = Q[k:k + 9]
+        assert ck.all_free(rows) == ck.all_free(rows, stride=1) == bool(batch[k:k + 9].all())
+    assert ck.all_free(Q[batch]) and not ck.all_free(Q) and ck.all_free(Q[:0])
 
 
 def test_bad_input_raises(paper):
