@@ -79,3 +79,17 @@ def test_invalid_ends_and_no_solution_raise():
         plan_joint_path(enclosed, np.zeros(5), np.full(5, 2.0), LIMITS, config=MotionConfig(time_limit_s=0.2))
     with pytest.raises(UnknownNameError, match="unknown planner"):
         MotionConfig(planner="AStar")
+    for bad in ({"range": 0.0}, {"search_resolution": -0.05}):
+        with pytest.raises(InvalidInputError, match="must be positive"):
+            MotionConfig(**bad)
+
+
+@pytest.mark.parametrize("reach", [None, 0.5, 0.1])
+def test_the_tree_extension_range_is_the_planners(reach):
+    # unsimplified, the path is tree edges, each at most the range long; every path is valid
+    # whatever the range (re-checked densely against the true wall)
+    inflated = lambda q: wall(q, margin=0.01)  # noqa: E731
+    path = plan_joint_path(inflated, START, GOAL, LIMITS, config=MotionConfig(range=reach, simplify=False), seed=1)
+    assert all(wall(q) for q in path.dense(0.001))
+    if reach is not None:
+        assert np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).max() <= reach + 1e-9
