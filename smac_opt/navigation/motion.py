@@ -46,8 +46,8 @@ class MotionConfig:
 
     ``search_resolution`` (rad): the coarser check OMPL searches with when navigating; the path
     found is then checked every ``resolution`` and planned again at ``resolution`` if that finds
-    a collision (`Navigator.step_motion`). Measured on pyramid-316 x 4: 4x faster search, no
-    path refused by the fine check."""
+    a collision (`Navigator.step_motion`). Measured on 40 transfers of pyramid-316 x 4 a
+    straight line could not make: 5.8 s against 23.2 s at 0.01 rad, paths as long."""
 
     planner: str = "RRTConnect"
     time_limit_s: float = 2.0

@@ -16,8 +16,8 @@ For each step of a `FacePath`:
 Motions are cached like step checks: by the relative step and the
 occupancy of the cells the motion passes near, so repeated geometry costs
 nothing; where blocks near it changed, a cached motion is checked again and
-reused if it is still collision-free. The time of a step adds the gripper's engage and disengage times,
-20 s and 10 s on average in the paper (§V-B).
+reused if it is still collision-free. The time of a step adds the gripper's
+engage and disengage times, 20 s and 10 s on average in the paper (§V-B).
 """
 
 from __future__ import annotations
