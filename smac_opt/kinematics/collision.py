@@ -364,27 +364,30 @@ class CollisionChecker:
 
     def is_free_many(self, Q) -> np.ndarray:
         """`is_free` for each row of ``Q`` (N, 5); forward kinematics is done for all rows at once."""
-        qc = self._chain.to_chain(as_configurations(Q))
-        if qc.ndim != 2:
-            raise InvalidInputError(f"is_free_many takes an (N, 5) array, got shape {qc.shape}")
-        if not self._static_ok:
-            return np.zeros(len(qc), dtype=bool)
-        R, c = self._place(chain_frames(self._chain, qc))
-        return np.array([self._free_placed(R[k], c[k]) for k in range(len(qc))], dtype=bool)
+        n, placed = self._placed_rows(Q, "is_free_many")
+        if placed is None:
+            return np.zeros(n, dtype=bool)
+        R, c = placed
+        return np.array([self._free_placed(R[k], c[k]) for k in range(n)], dtype=bool)
 
     def all_free(self, Q, stride: int = 8) -> bool:
         """Every row of ``Q`` (N, 5) `is_free`: as ``is_free_many(Q).all()``, but every ``stride``-th
         row first and stopping at the first collision (a dense path that collides usually does
         so over a stretch, found in the sparse pass)."""
+        n, placed = self._placed_rows(Q, "all_free")
+        if placed is None:
+            return n == 0
+        R, c = placed
+        order = np.concatenate([np.arange(0, n, stride), np.flatnonzero(np.arange(n) % stride)])
+        return all(self._free_placed(R[k], c[k]) for k in order)
+
+    def _placed_rows(self, Q, what: str) -> tuple[int, tuple[np.ndarray, np.ndarray] | None]:
+        """The number of rows of ``Q`` (N, 5) and their parts' world rotations and centres (one
+        forward kinematics for all), None when the docked foot already collides."""
         qc = self._chain.to_chain(as_configurations(Q))
         if qc.ndim != 2:
-            raise InvalidInputError(f"all_free takes an (N, 5) array, got shape {qc.shape}")
-        if not self._static_ok:
-            return len(qc) == 0
-        R, c = self._place(chain_frames(self._chain, qc))
-        order = np.concatenate([np.arange(0, len(qc), stride),
-                                np.flatnonzero(np.arange(len(qc)) % stride)]) if stride > 1 else range(len(qc))
-        return all(self._free_placed(R[k], c[k]) for k in order)
+            raise InvalidInputError(f"{what} takes an (N, 5) array, got shape {qc.shape}")
+        return len(qc), (self._place(chain_frames(self._chain, qc)) if self._static_ok else None)
 
     def contacts(self, q) -> tuple[Contact, ...]:
         """Every colliding pair at ``q`` (slow; for diagnostics and tests)."""
