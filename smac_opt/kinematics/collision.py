@@ -374,6 +374,8 @@ class CollisionChecker:
         """Every row of ``Q`` (N, 5) `is_free`: as ``is_free_many(Q).all()``, but every ``stride``-th
         row first and stopping at the first collision (a dense path that collides usually does
         so over a stretch, found in the sparse pass)."""
+        if not (isinstance(stride, int) and stride >= 1):
+            raise InvalidInputError(f"all_free takes a stride of 1 or more rows, got {stride!r}")
         n, placed = self._placed_rows(Q, "all_free")
         if placed is None:
             return n == 0

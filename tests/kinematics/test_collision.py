@@ -142,6 +142,9 @@ def test_only_surface_blocks_enter_the_broadphase_and_batches_agree(paper):
         rows = Q[k:k + 9]
         assert ck.all_free(rows) == ck.all_free(rows, stride=1) == bool(batch[k:k + 9].all())
     assert ck.all_free(Q[batch]) and not ck.all_free(Q) and ck.all_free(Q[:0])
+    for stride in (0, -1):
+        with pytest.raises(InvalidInputError, match="stride"):
+            ck.all_free(Q, stride=stride)
 
 
 def test_bad_input_raises(paper):
