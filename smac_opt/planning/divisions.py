@@ -39,17 +39,18 @@ import heapq
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from ..errors import InvalidInputError, SolverError
 from ..lattice import Cell
 from .milp import solve_milp
+from .placement import beside
 from .reach import PlacementReach
 
 log = logging.getLogger(__name__)
@@ -224,6 +225,45 @@ def make_divisions(cells: Sequence[Cell], reach: PlacementReach, *, method: str 
     if (exact.solve.count, exact.solve.cost) <= (fast.solve.count, fast.solve.cost):
         return LayerDivisions(exact.divisions, exact.solve, (fast.solve,))
     return LayerDivisions(fast.divisions, fast.solve, (exact.solve,))
+
+
+def merge_lids(ld: LayerDivisions, rests: Callable[[Cell], bool]) -> LayerDivisions:
+    """``ld`` with each part of the layer that holds a lid over a closed cavity made one division.
+
+    A lid (cells that do not ``rest`` on a block, all of whose neighbours in the layer are cells of
+    the layer, so nothing but the layer closes it) can only be set in strips that run out to a
+    part of its rim not yet built, each block held through the strip still open in front of it
+    (`order.BlockOrder`): its last blocks need a free side, and divisions built one after the
+    other would close it from every side. One division, bigger than the reach and so not
+    star-shaped, is the price: its robot inches to place (paper §IV-A)."""
+    cells = [c for d in ld.divisions for c in d.cells]
+    graph = LayerGraph(cells)
+    layer = set(graph.cells)
+    hanging = np.array([not rests(c) for c in graph.cells])
+    if not hanging.any():
+        return ld
+    part = connected_components(graph.adj, directed=False)[1]
+    lid = np.flatnonzero(hanging)
+    alone = connected_components(graph.adj[lid][:, lid], directed=False)[1]
+    closed = {int(part[lid[alone == k][0]]) for k in np.unique(alone)
+              if all(n in layer for i in lid[alone == k] for n in beside(graph.cells[int(i)]))}
+    if not closed:
+        return ld
+    kept = [d for d in ld.divisions if int(part[graph.lookup(np.array([d.centre[0]]), np.array([d.centre[1]]))[0]])
+            not in closed]
+    for k in sorted(closed):
+        members = np.flatnonzero(part == k)
+        mean = graph.xy[members].mean(axis=0)
+        j = int(members[np.argmin(((graph.xy[members] - mean) ** 2).sum(axis=1))])
+        dist = graph.distances([j])[0]
+        kept.append(Division(tuple(graph.cells[int(i)] for i in members), graph.cells[j],
+                             int(dist[members].sum())))
+    kept.sort(key=lambda d: (d.centre[1], d.centre[0]))
+    s = ld.solve
+    note = f"{len(closed)} lid(s) over a closed cavity, one division each"
+    solve = DivisionSolve(s.method, s.status, len(kept), sum(d.cost for d in kept), s.objective, s.bound, s.gap,
+                          s.wall_time, note=f"{s.note}; {note}" if s.note else note)
+    return LayerDivisions(tuple(kept), solve, ld.compared)
 
 
 # ---- MILP -----------------------------------------------------------------------

@@ -10,7 +10,10 @@ Blocks resting on another (or the floor) go in the division's spiral order
   a block on every side it could go against is enclosed. A division with such
   blocks follows an order searched for with their grips (IK and collision,
   no walk), depth first: from column tops, or, if no order has them all,
-  from any face (`TaskBuilder.candidates`);
+  from any face (`TaskBuilder.candidates`). A lid over a closed cavity (one
+  division, `divisions.merge_lids`) is not searched for but swept in strips
+  (`BlockOrder._sweep`): its last block needs a side the layer leaves open,
+  so the strips run out to a part of the rim set after them;
 * a layer's first blocks can wall in its last: raising a column cuts the
   step up from a neighbour more than `carry_climb` below its new top, so a
   block that would leave another of its layer with no stance a robot carrying
@@ -18,7 +21,9 @@ Blocks resting on another (or the floor) go in the division's spiral order
 
 Measured (paper robot): the bridge's deck is built without temporary blocks
 (falsework before); a wall 3, 6, 9, 10 high without stairs; a closed 5 x 5 x 5
-box's lid from the walls' outer sides; the temple's roof (its last block over a
+box's lid from the walls' outer sides; a 12 x 12 x 8 box's lid from its own top,
+one division swept (1 and 4 robots; reach-sized divisions built one after the
+other closed its middle in); the temple's roof (its last block over a
 pillar is slid in sideways, `BuildState.attach_faces`, for no carrying walk
 reaches the roof then, though this column-top model says one does).
 """
@@ -26,7 +31,7 @@ reaches the roof then, though this column-top model says one does).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -96,7 +101,11 @@ class BlockOrder:
     def _hanging_order(self, robot: int, queue: Sequence[Cell]) -> list[Cell]:
         """An order for the cells of ``queue`` in which each can be set when its turn comes
         (`_can_set`, with the ones before it in place), searched first with grips from column tops
-        only, then, if that finds none, from any face; the longest prefix found when there is none."""
+        only, then, if that finds none, from any face; the longest prefix found when there is none.
+        A sweep (`_sweep`) is tried first."""
+        order = self._sweep(robot, queue)
+        if order is not None:
+            return order
         order = self._search(robot, queue, tops_only=True)
         if len(order) < len(queue):
             wider = self._search(robot, queue, tops_only=False)
@@ -136,6 +145,43 @@ class BlockOrder:
 
         search()
         return best
+
+    def _sweep(self, robot: int, queue: Sequence[Cell]) -> list[Cell] | None:
+        """An order of ``queue`` setting its blocks over open space in strips along a lateral
+        direction d, the strips in turn along a direction p across them, each block set against
+        the one before it along d and held through the strip still open in front of it. The blocks
+        that rest on another go first, but those in front of the strips (within `clearance` along
+        d or p) last: a lid over a closed cavity can be built no other way, for its last block set
+        needs a free side, and a strip walled in on both sides leaves no room for the links. The
+        first (d, p) whose every block can be set in turn (`_can_set`); None for a queue with no
+        such lid (a block over open space with a side the layer leaves open)."""
+        st = self.state
+        hanging = [c for c in queue if not st.solid(_below(c))]
+        layer = self.builder.remaining | st.built
+        if not hanging or any(n not in layer for c in hanging for n in beside(c)):
+            return None
+        todo = set(queue)
+        for d, p in ((d, p) for d in LATERAL for p in LATERAL if p.axis != d.axis):
+            front = {offset(c, e, k) for c in hanging for e in (d, p) for k in range(1, st.clearance + 1)}
+            if any(offset(c, d.opposite) not in todo and not st.occupied(offset(c, d.opposite)) for c in hanging) \
+                    or any(st.occupied(f) for f in front):
+                continue
+            first = [c for c in reversed(queue) if c not in front and st.solid(_below(c))]
+            last = [c for c in reversed(queue) if c in front and st.solid(_below(c))]
+            along = sorted(hanging, key=lambda c: (p.sign * c[p.axis], d.sign * c[d.axis]))
+            order = first + along + last
+            if self._settable(robot, order):
+                return order
+        return None
+
+    def _settable(self, robot: int, order: Sequence[Cell]) -> bool:
+        """Every cell of ``order`` can be set in turn, the ones before it in place (`_can_set`)."""
+        with ExitStack() as stack:
+            for cell in order:
+                if not self._can_set(robot, cell):
+                    return False
+                stack.enter_context(self._supposing(cell))
+        return True
 
     @contextmanager
     def _supposing(self, cell: Cell):

@@ -66,7 +66,8 @@ from ..navigation.worksite import carry_climb
 from .achievability import require_achievable
 from .builder import TaskBuilder
 from .claims import CLAIM_RULES, ClaimResult, auction_claims, optimal_claims
-from .divisions import DEFAULT_MILP_MAX_CELLS, METHODS, Division, DivisionSolve, LayerDivisions, make_divisions
+from .divisions import (DEFAULT_MILP_MAX_CELLS, METHODS, Division, DivisionSolve, LayerDivisions, make_divisions,
+                        merge_lids)
 from .ferry import FerryNetwork
 from .placement import is_buildable, placement_order
 from .reach import PlacementReach, placement_reach
@@ -350,8 +351,9 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
 
     def divisions_of(z: int) -> LayerDivisions:
         if z not in solved:
-            solved[z] = make_divisions(structure.layer(z), reach, method=divisions, max_size=size,
-                                       milp_max_cells=milp_max_cells, time_limit=time_limit, mip_rel_gap=mip_rel_gap)
+            ld = make_divisions(structure.layer(z), reach, method=divisions, max_size=size,
+                                milp_max_cells=milp_max_cells, time_limit=time_limit, mip_rel_gap=mip_rel_gap)
+            solved[z] = merge_lids(ld, lambda c: c[2] == 0 or (c[0], c[1], c[2] - 1) in structure)
         return solved[z]
 
     try:

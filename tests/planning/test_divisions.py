@@ -17,8 +17,10 @@ from hypothesis.extra.numpy import arrays
 
 from smac_opt import structures
 from smac_opt.errors import InvalidInputError, SolverError
+from smac_opt.lattice import Structure
 from smac_opt.planning import PlacementReach, make_divisions, placement_reach
-from smac_opt.planning.divisions import LayerGraph, division_violations, graph_divisions, milp_divisions
+from smac_opt.planning.divisions import (LayerGraph, division_violations, graph_divisions, merge_lids,
+                                         milp_divisions)
 
 
 def grid_graph(cells) -> nx.Graph:
@@ -170,3 +172,27 @@ def test_bad_options():
         make_divisions(cells, placement_reach(), max_size=30)
     with pytest.raises(InvalidInputError, match="one layer"):
         graph_divisions(LayerGraph([(0, 0, 0), (0, 0, 1)]), placement_reach(), 29)
+
+
+def test_a_lid_over_a_closed_cavity_is_one_division_and_an_open_overhang_is_not():
+    """The top of a closed box (its middle over the cavity, every side of it closed by the layer)
+    becomes one division with the rim it rests on (`merge_lids`); a pillar beside it keeps its own.
+    The bridge's deck (over open space, but open at its sides) keeps the divisions it had."""
+    w = 8
+    box = {(x, y, z) for x in range(w) for y in range(w) for z in range(3)
+           if z != 1 or x in (0, w - 1) or y in (0, w - 1)}
+    pillar = {(10, 0, z) for z in range(3)}
+    s = Structure.from_cells(box | pillar)
+    rests = lambda c: c[2] == 0 or (c[0], c[1], c[2] - 1) in s        # noqa: E731
+    reach = placement_reach()
+    top = make_divisions(s.layer(2), reach, method="graph")
+    assert len(top.divisions) > 2                                      # reach-sized: several over the lid
+    merged = merge_lids(top, rests)
+    lid = [d for d in merged.divisions if len(d.cells) > 1]
+    assert len(merged.divisions) == 2 and len(lid) == 1 and set(lid[0].cells) == {c for c in box if c[2] == 2}
+    assert lid[0].centre in lid[0].cells and "lid" in merged.solve.note
+    assert merged.solve.count == 2 and merged.solve.cost == sum(d.cost for d in merged.divisions)
+    bridge = structures.get("bridge")
+    for z in range(bridge.layers):
+        ld = make_divisions(bridge.layer(z), reach, method="graph")
+        assert merge_lids(ld, lambda c: c[2] == 0 or (c[0], c[1], c[2] - 1) in bridge) == ld
