@@ -102,7 +102,7 @@ class BlockOrder:
         """An order for the cells of ``queue`` in which each can be set when its turn comes
         (`_can_set`, with the ones before it in place), searched first with grips from column tops
         only, then, if that finds none, from any face; the longest prefix found when there is none.
-        A sweep (`_sweep`) is tried first."""
+        A lid over a closed cavity is swept instead (`_sweep`)."""
         order = self._sweep(robot, queue)
         if order is not None:
             return order
@@ -151,10 +151,12 @@ class BlockOrder:
         direction d, the strips in turn along a direction p across them, each block set against
         the one before it along d and held through the strip still open in front of it. The blocks
         that rest on another go first, but those in front of the strips (within `clearance` along
-        d or p) last: a lid over a closed cavity can be built no other way, for its last block set
-        needs a free side, and a strip walled in on both sides leaves no room for the links. The
-        first (d, p) whose every block can be set in turn (`_can_set`); None for a queue with no
-        such lid (a block over open space with a side the layer leaves open)."""
+        d or p) last: the last block set in a lid over a closed cavity needs a free side, and a
+        strip walled in on both sides leaves no room for the links. `_search` finds such orders
+        too, but visits at most `ORDER_NODES` states (measured on a 22 x 22 lid with the walls
+        standing: swept in 8.5 s, the search not done in 10 min). The first (d, p) whose every
+        block can be set in turn (`_can_set`); None for a queue with no such lid (a block over open
+        space with a side the layer leaves open)."""
         st = self.state
         hanging = [c for c in queue if not st.solid(_below(c))]
         layer = self.builder.remaining | st.built
