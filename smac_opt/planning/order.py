@@ -21,9 +21,9 @@ Blocks resting on another (or the floor) go in the division's spiral order
 
 Measured (paper robot): the bridge's deck is built without temporary blocks
 (falsework before); a wall 3, 6, 9, 10 high without stairs; a closed 5 x 5 x 5
-box's lid from the walls' outer sides; a 12 x 12 x 8 box's lid from its own top,
-one division swept (1 and 4 robots; reach-sized divisions built one after the
-other closed its middle in); the temple's roof (its last block over a
+box's lid from the walls' outer sides; the lids of a 12 x 12 x 8 box and of
+the 20 x 20 x 20 `hollow-cube` from their own tops, one division swept (reach-sized
+divisions built one after the other closed their middles in); the temple's roof (its last block over a
 pillar is slid in sideways, `BuildState.attach_faces`, for no carrying walk
 reaches the roof then, though this column-top model says one does).
 """
