@@ -40,7 +40,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -235,7 +235,8 @@ def merge_lids(ld: LayerDivisions, rests: Callable[[Cell], bool]) -> LayerDivisi
     part of its rim not yet built, each block held through the strip still open in front of it
     (`order.BlockOrder`): its last blocks need a free side, and divisions built one after the
     other would close it from every side. One division, bigger than the reach and so not
-    star-shaped, is the price: its robot inches to place (paper §IV-A)."""
+    star-shaped, is the price: its robot inches to place (paper §IV-A). The solve's record is
+    kept as the solver left it, its note saying what was merged."""
     cells = [c for d in ld.divisions for c in d.cells]
     graph = LayerGraph(cells)
     layer = set(graph.cells)
@@ -260,9 +261,8 @@ def merge_lids(ld: LayerDivisions, rests: Callable[[Cell], bool]) -> LayerDivisi
                              int(dist[members].sum())))
     kept.sort(key=lambda d: (d.centre[1], d.centre[0]))
     s = ld.solve
-    note = f"{len(closed)} lid(s) over a closed cavity, one division each"
-    solve = DivisionSolve(s.method, s.status, len(kept), sum(d.cost for d in kept), s.objective, s.bound, s.gap,
-                          s.wall_time, note=f"{s.note}; {note}" if s.note else note)
+    note = f"then {len(closed)} lid(s) over a closed cavity made one division each: {len(kept)} divisions"
+    solve = replace(s, note=f"{s.note}; {note}" if s.note else note)   # the solve as it was
     return LayerDivisions(tuple(kept), solve, ld.compared)
 
 

@@ -190,8 +190,8 @@ def test_a_lid_over_a_closed_cavity_is_one_division_and_an_open_overhang_is_not(
     merged = merge_lids(top, rests)
     lid = [d for d in merged.divisions if len(d.cells) > 1]
     assert len(merged.divisions) == 2 and len(lid) == 1 and set(lid[0].cells) == {c for c in box if c[2] == 2}
-    assert lid[0].centre in lid[0].cells and "lid" in merged.solve.note
-    assert merged.solve.count == 2 and merged.solve.cost == sum(d.cost for d in merged.divisions)
+    assert lid[0].centre in lid[0].cells and "1 lid(s) over a closed cavity" in merged.solve.note
+    assert merged.solve.count == len(top.divisions)                   # the solver's record, as it was
     bridge = structures.get("bridge")
     for z in range(bridge.layers):
         ld = make_divisions(bridge.layer(z), reach, method="graph")
