@@ -267,7 +267,8 @@ class ConstructionPlan:
             "feeding": self.feeding,
             "division_solves": [{"z": layer.z, "method": layer.solve.method, "status": layer.solve.status,
                                  "count": layer.solve.count, "gap": layer.solve.gap,
-                                 "wall_time": layer.solve.wall_time} for layer in self.layers],
+                                 "wall_time": layer.solve.wall_time, "divisions": len(layer.divisions),
+                                 "note": layer.solve.note} for layer in self.layers],
             "scaffold": None if self.scaffold is None else {
                 "placed": len(self.scaffold.cells), "removed": count("pick", "remove"),
                 "props": len(self.scaffold.props)},
