@@ -159,8 +159,8 @@ class BlockOrder:
         space with a side the layer leaves open)."""
         st = self.state
         hanging = [c for c in queue if not st.solid(_below(c))]
-        layer = self.builder.remaining | st.built
-        if not hanging or any(n not in layer for c in hanging for n in beside(c)):
+        left = self.builder.remaining
+        if not hanging or any(n not in left and n not in st.built for c in hanging for n in beside(c)):
             return None
         todo = set(queue)
         for d, p in ((d, p) for d in LATERAL for p in LATERAL if p.axis != d.axis):
