@@ -237,17 +237,15 @@ def merge_lids(ld: LayerDivisions, rests: Callable[[Cell], bool]) -> LayerDivisi
     other would close it from every side. One division, bigger than the reach and so not
     star-shaped, is the price: its robot inches to place (paper §IV-A). The solve's record is
     kept as the solver left it, its note saying what was merged."""
-    cells = [c for d in ld.divisions for c in d.cells]
-    graph = LayerGraph(cells)
-    layer = set(graph.cells)
-    hanging = np.array([not rests(c) for c in graph.cells])
-    if not hanging.any():
+    if all(rests(c) for d in ld.divisions for c in d.cells):     # most layers: no graph to build
         return ld
+    graph = LayerGraph([c for d in ld.divisions for c in d.cells])
+    layer = set(graph.cells)
+    lid = np.flatnonzero([not rests(c) for c in graph.cells])
     part = connected_components(graph.adj, directed=False)[1]
-    lid = np.flatnonzero(hanging)
     alone = connected_components(graph.adj[lid][:, lid], directed=False)[1]
-    closed = {int(part[lid[alone == k][0]]) for k in np.unique(alone)
-              if all(n in layer for i in lid[alone == k] for n in beside(graph.cells[int(i)]))}
+    groups = (lid[alone == k] for k in np.unique(alone))
+    closed = {int(part[g[0]]) for g in groups if all(n in layer for i in g for n in beside(graph.cells[int(i)]))}
     if not closed:
         return ld
     kept = [d for d in ld.divisions if int(part[graph.lookup(np.array([d.centre[0]]), np.array([d.centre[1]]))[0]])
