@@ -15,7 +15,7 @@ where a foot may stand), which is what the collision model assumes too.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -46,9 +46,19 @@ class FaceGraph:
         self._faces = frozenset(faces)
 
     @classmethod
-    def _from(cls, structure: Structure, floor: FloorExtent, faces: frozenset[Face]) -> FaceGraph:
+    def _from(cls, structure: Structure, floor: FloorExtent, faces: frozenset[Face], parent: FaceGraph | None = None,
+              cell: Cell | None = None, removed=(), added=()) -> FaceGraph:
+        """A graph after one block edit at ``cell`` (``removed`` and ``added`` faces): the parent's
+        occupancies and indices are carried over, edited in place of a rebuild, where the edit
+        stays within their margins."""
         g = cls.__new__(cls)
         g.structure, g.floor, g._faces = structure, floor, faces
+        if parent is not None:
+            filled = cell in structure
+            occupancies = {pad: o.edited(cell, filled) for pad, o in parent.__dict__.get("_occupancies", {}).items()}
+            indices = {pad: i.edited(removed, added) for pad, i in parent.__dict__.get("_indices", {}).items()}
+            g._occupancies = {pad: o for pad, o in occupancies.items() if o is not None}
+            g._indices = {pad: i for pad, i in indices.items() if i is not None}
         return g
 
     # ---- nodes -----------------------------------------------------------------------------
@@ -85,27 +95,25 @@ class FaceGraph:
     def with_block(self, cell: Cell) -> FaceGraph:
         """The graph after placing a block at ``cell``."""
         structure = Structure.from_cells([cell]) if self.structure is None else self.structure.add(cell)
-        faces = set(self._faces)
+        covered = [Face(offset(cell, d), d.opposite) for d in DIRECTIONS]
         if cell[2] == 0:
-            faces.discard(Face((cell[0], cell[1], -1), Direction.PZ))
-        for d in DIRECTIONS:
-            faces.discard(Face(offset(cell, d), d.opposite))
-        faces.update(self._block_faces(structure, cell))
-        return FaceGraph._from(structure, self.floor, frozenset(faces))
+            covered.append(Face((cell[0], cell[1], -1), Direction.PZ))
+        removed = [f for f in covered if f in self._faces]
+        added = self._block_faces(structure, cell)
+        return FaceGraph._from(structure, self.floor, self._faces.difference(removed).union(added), self, cell,
+                               removed, added)
 
     def without_block(self, cell: Cell) -> FaceGraph:
         """The graph after removing the block at ``cell``."""
         if self.structure is not None and len(self.structure) == 1 and cell in self.structure:
             return FaceGraph(None, self.floor)
         structure = self.structure.remove(cell)
-        faces = {f for f in self._faces if f.cell != cell}
-        for d in DIRECTIONS:
-            n = offset(cell, d)
-            if n in structure:
-                faces.add(Face(n, d.opposite))
+        removed = [f for f in (Face(cell, d) for d in DIRECTIONS) if f in self._faces]
+        added = [Face(offset(cell, d), d.opposite) for d in DIRECTIONS if offset(cell, d) in structure]
         if cell[2] == 0 and (cell[0], cell[1]) in self.floor:
-            faces.add(Face((cell[0], cell[1], -1), Direction.PZ))
-        return FaceGraph._from(structure, self.floor, frozenset(faces))
+            added.append(Face((cell[0], cell[1], -1), Direction.PZ))
+        return FaceGraph._from(structure, self.floor, self._faces.difference(removed).union(added), self, cell,
+                               removed, added)
 
     @staticmethod
     def _block_faces(structure: Structure, cell: Cell) -> list[Face]:
@@ -137,21 +145,15 @@ class FaceGraph:
               carrying: Carry = Carry.NONE) -> tuple[Face, ...]:
         """Faces of this graph one step from ``anchor``: the map's clear targets that are nodes."""
         x, y, z = anchor.cell
-        keys = self._keys
-        return tuple(Face((x + dx, y + dy, z + dz), d)
-                     for (dx, dy, dz), d in _step_offsets(geometry, carrying, base_foot, anchor.direction)
-                     if (x + dx, y + dy, z + dz, d) in keys)
-
-    @cached_property
-    def _keys(self) -> frozenset:
-        """The nodes as plain (x, y, z, direction) tuples: cheaper to probe than `Face` objects."""
-        return frozenset((*f.cell, f.direction) for f in self._faces)
+        targets = (Face((x + dx, y + dy, z + dz), d)
+                   for (dx, dy, dz), d in _step_offsets(geometry, carrying, base_foot, anchor.direction))
+        return tuple(f for f in targets if f in self._faces)
 
     def index(self, pad: int) -> FaceIndex:
         """The nodes as a `FaceIndex` with ``pad`` cells of margin (built once per graph and pad)."""
         cache = self.__dict__.setdefault("_indices", {})
         if pad not in cache:
-            cache[pad] = FaceIndex(self._keys, pad)
+            cache[pad] = FaceIndex(self._faces, pad)
         return cache[pad]
 
 
@@ -167,7 +169,7 @@ class Occupancy:
             lo, hi = np.minimum(lo, a), np.maximum(hi, b)
         self.pad = pad
         self.lo = lo - pad
-        shape = hi + pad + 1 - self.lo
+        self.shape = shape = hi + pad + 1 - self.lo
         box = np.zeros(tuple(shape), dtype=bool)
         box[:, :, :-self.lo[2]] = True  # the ground, z < 0
         if graph.structure is not None:
@@ -176,6 +178,17 @@ class Occupancy:
             box[at[0]:at[0] + grid.shape[0], at[1]:at[1] + grid.shape[1], at[2]:at[2] + grid.shape[2]] = grid
         self.flat = box.ravel()
         self.strides = np.array([shape[1] * shape[2], shape[2], 1], dtype=np.int64)
+
+    def edited(self, cell: Cell, filled: bool) -> Occupancy | None:
+        """A copy with ``cell`` set to ``filled``; None if ``cell`` is not ``pad`` cells inside the box."""
+        rel = np.asarray(cell) - self.lo
+        if np.any(rel < self.pad) or np.any(rel >= self.shape - self.pad):
+            return None
+        out = Occupancy.__new__(Occupancy)
+        out.pad, out.lo, out.shape, out.strides = self.pad, self.lo, self.shape, self.strides
+        out.flat = self.flat.copy()
+        out.flat[rel @ self.strides] = filled
+        return out
 
     def around(self, cell, offsets: np.ndarray) -> np.ndarray:
         """`FaceGraph.occupied` of ``cell + offsets`` for offsets within ``pad`` cells of a face's cell."""
@@ -191,11 +204,11 @@ class FaceIndex:
     the id offsets of the step targets with their half-centre offsets and lengths.
     """
 
-    def __init__(self, keys, pad: int):
-        arr = np.array([(x, y, z, int(d)) for x, y, z, d in keys], dtype=np.int64).reshape(-1, 4)
+    def __init__(self, faces, pad: int):
+        arr = np.array([(*f.cell, f.direction.value) for f in faces], dtype=np.int64).reshape(-1, 4)
         lo = arr[:, :3].min(axis=0) - pad if len(arr) else np.zeros(3, np.int64)
         shape = (arr[:, :3].max(axis=0) + pad + 1 - lo) if len(arr) else np.ones(3, np.int64)
-        self.lo = lo
+        self.lo, self.pad, self.shape = lo, pad, shape
         self.strides = np.array([shape[1] * shape[2] * 6, shape[2] * 6, 6], dtype=np.int64)
         self.nodes = np.zeros(int(np.prod(shape)) * 6, dtype=bool)
         self.nodes[(arr[:, :3] - lo) @ self.strides + arr[:, 3]] = True
@@ -203,6 +216,21 @@ class FaceIndex:
         self._tables: dict = {}
         self._relaxed: dict = {}
         self._fields: dict = {}
+
+    def edited(self, removed, added) -> FaceIndex | None:
+        """A copy without the ``removed`` and with the ``added`` nodes, sharing the step tables;
+        None if an added face is not ``pad`` cells inside the box."""
+        cells = np.array([f.cell for f in added], dtype=np.int64).reshape(-1, 3) - self.lo
+        if np.any(cells < self.pad) or np.any(cells >= self.shape - self.pad):
+            return None
+        out = FaceIndex.__new__(FaceIndex)
+        out.lo, out.pad, out.shape, out.strides = self.lo, self.pad, self.shape, self.strides
+        out.nodes = self.nodes.copy()
+        out.nodes[[self.id(f) for f in removed]] = False
+        out.nodes[[self.id(f) for f in added]] = True
+        out._faces, out._tables = self._faces, self._tables   # both depend on the box only
+        out._relaxed, out._fields = {}, {}
+        return out
 
     def id(self, face: Face) -> int:
         (x, y, z), (sx, sy, sz), (lx, ly, lz) = face.cell, self.strides, self.lo
