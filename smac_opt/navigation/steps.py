@@ -42,6 +42,25 @@ REGION_PAD = 8
 occupancy array (the paper robot's regions reach 5 cells); a farther one cell by cell."""
 
 
+SHARED_VERDICTS = 200_000
+"""Relative steps whose verdicts the shared cache keeps (`clear_step_caches`), at most."""
+_SHARED: dict = {}
+
+
+def _shared_caches(geometry: InchwormGeometry, standoff: float, margin: float) -> dict:
+    """The IK, region and verdict caches of every `StepChecker` of one geometry, standoff and margin
+    in this process. Each entry is a function of its key alone (a verdict of its relative step and
+    the occupancy of its region), so sharing changes no result: the steps a planner checked are
+    not checked again when its plan is simulated, nor by the next run."""
+    return _SHARED.setdefault((geometry, standoff, margin), {
+        "ik": {}, "relative": {}, "regions": {}, "rotated": {}, "verdicts": {}})
+
+
+def clear_step_caches() -> None:
+    """Forget every shared step check (for cold-cache measurements)."""
+    _SHARED.clear()
+
+
 @dataclass(frozen=True)
 class StepQuery:
     """A step to check: ``base_foot`` anchored on ``anchor``, the other foot from ``source`` to ``target``."""
@@ -82,11 +101,12 @@ class StepChecker:
         self.world = CollisionWorld(graph.structure or (), geometry.block_side, floor=True)
         self._checkers: OrderedDict = OrderedDict()
         self._max_checkers = max_checkers
-        self._ik: dict = {}
-        self._relative: dict = {}     # (anchor direction, offset, face direction) -> relative dock
-        self._regions: dict = {}      # (foot, carry, rel_s, rel_t) -> region offsets
-        self._rotated: dict = {}      # (foot, carry, rel_s, rel_t, anchor direction) -> turned region
-        self._verdicts: dict = {}     # key -> {occupancy of its region (bytes): verdict}
+        shared = _shared_caches(geometry, self.standoff, self.margin)
+        self._ik: dict = shared["ik"]
+        self._relative: dict = shared["relative"]  # (anchor direction, offset, face direction) -> relative dock
+        self._regions: dict = shared["regions"]    # (foot, carry, rel_s, rel_t) -> region offsets
+        self._rotated: dict = shared["rotated"]    # (foot, carry, rel_s, rel_t, anchor direction) -> turned region
+        self._verdicts: dict = shared["verdicts"]  # key -> {occupancy of its region (bytes): verdict}
         self._forbidden: dict = {}    # key -> [(region offsets, occupancy, reason)] found by motion planning
         self.checks = 0
         self.cache_hits = 0
@@ -114,6 +134,8 @@ class StepChecker:
                 self.cache_hits += 1
                 return self._realize(step, verdict)
         verdict = self._decide(step, Dock(step.anchor, 0), rel_s, rel_t, q_current)
+        if len(self._verdicts) >= SHARED_VERDICTS:
+            self._verdicts.clear()
         self._verdicts.setdefault(key, {})[self._occupancy(key, step.anchor)] = verdict
         return self._realize(step, verdict)
 
