@@ -1,6 +1,6 @@
 """Face* and motion-planning speed: prints figures, asserts nothing (run by hand).
 
-    python benchmarks/face_star.py [--queries N] [--seed S]
+    python benchmarks/face_star.py [--queries N] [--seed S] [--only NAME,...]
 
 For each structure: Face* queries between random standable faces (seeded),
 queries per second and p50/p95/p99 latency (footsteps only, no motions),
@@ -22,6 +22,7 @@ from smac_opt.errors import NoPathError
 from smac_opt.kinematics import Foot, reachability_map
 from smac_opt.lattice import Direction, Face
 from smac_opt.navigation import FaceStar, Navigator
+from smac_opt.navigation.steps import clear_step_caches
 
 STRUCTURES = {
     "plane 10x10": lambda: structures.plane(10, 10),
@@ -34,6 +35,7 @@ STRUCTURES = {
 
 def queries(name: str, n: int, rng: np.random.Generator) -> None:
     s = STRUCTURES[name]()
+    clear_step_caches()     # cold: no step checked before, on another structure either
     t0 = time.perf_counter()
     fs = FaceStar(s)
     build = time.perf_counter() - t0
@@ -114,12 +116,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--only", help=f"structures, comma-separated, of: {', '.join(STRUCTURES)} (then no traverse)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    for name in STRUCTURES:
+    for name in STRUCTURES if args.only is None else args.only.split(","):
         queries(name, args.queries, rng)
-    exhaustive_no_path()
-    traverse()
+    if args.only is None:
+        exhaustive_no_path()
+        traverse()
 
 
 if __name__ == "__main__":

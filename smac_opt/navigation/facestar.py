@@ -51,6 +51,8 @@ FIELD_AFTER = 200
 """Expansions after which Face* starts over with the distance-field heuristic (`FaceIndex.distances_to`):
 far fewer expansions on long walks around or over the structure, for one reverse Dijkstra over
 the relaxed step graph (tens of ms at 10^4 blocks), which short searches never pay."""
+_AGAIN = object()
+"""Marks a heap entry that expands a state further (`FaceStar._push`)."""
 REFUSED_KEPT = 4096
 """Failed searches remembered per graph (`FaceStar.path`), at most."""
 
@@ -160,21 +162,28 @@ class FaceStar:
         index = g.index(self._pad)
         nodes, face = index.nodes, index.face
         goal_id, goal_half = index.id(goal), _half_centre(goal)
-        blocked_ids = {index.id(f) for f in blocked if f in g}
+        blocked_ids = np.array(sorted(index.id(f) for f in blocked if f in g), dtype=np.int64)
         counter = itertools.count()
         # Search states are (source id, anchor id, anchored foot), ids from the graph's FaceIndex.
         # Heap entries: (f, -g, tie, g, state, parent state, step to check as (anchor, foot, source,
         # target, carry)). Among equal f the deepest state goes first: many footstep orders tie,
-        # and this finishes one.
+        # and this finishes one. Expansion is partial (PEA*, Goldenberg et al. 2014): a state pushes
+        # only the successors whose f is within its current f, and goes back on the heap with the
+        # next f among the others (entry parent AGAIN, step the f already pushed up to), so most
+        # successors, which a consistent heuristic ranks above the goal, are never pushed.
         start_state = (-1 if start_source is None else index.id(start_source), index.id(start), start_foot)
         heap: list = [(face_distance(start, goal) / scale, 0.0, next(counter), 0.0, start_state, None, None)]
         closed: dict = {}
+        successors: dict = {}   # state -> its successors (ids, g, f), mover and carry, for AGAIN entries
         expansions = 0
         rejected: dict[str, int] = {}
         field = None      # the distance-field heuristic, once the search is long (FIELD_AFTER)
         unreachable = False
         while heap:
-            _, _, _, cost, state, parent, step = heapq.heappop(heap)
+            f_now, _, _, cost, state, parent, step = heapq.heappop(heap)
+            if parent is _AGAIN:    # a state expanded before: push its successors up to f_now
+                self._push(heap, counter, closed, state, cost, *successors[state], step, f_now)
+                continue
             if state in closed:
                 continue
             if step is not None:  # lazy check of the step that leads into this state
@@ -203,7 +212,7 @@ class FaceStar:
                     unreachable = True
                     break
                 heap = [(field[start_state[1]] * weight, 0.0, next(counter), 0.0, start_state, None, None)]
-                closed = {}
+                closed, successors = {}, {}
                 continue
             # the foot that is not anchored swings next, from its own face (or from the air at the start)
             mover = foot.other
@@ -212,6 +221,9 @@ class FaceStar:
             offsets, half, length = index.step_table(self.geometry, carry, foot, anchor_face.direction)
             targets = offsets + (anchor - anchor % 6)
             hits = np.flatnonzero(nodes[targets])
+            hits = hits[(targets[hits] != source) & (targets[hits] != anchor)]
+            if blocked_ids.size:
+                hits = hits[~np.isin(targets[hits], blocked_ids)]
             if not hits.size:
                 continue
             if field is None:
@@ -219,19 +231,31 @@ class FaceStar:
             else:
                 to_goal = field[targets[hits]] * weight
             step_costs = np.ones(hits.size) if self.cost == "steps" else np.maximum(1.0, length[hits])
-            for target, step_cost, h in zip(targets[hits].tolist(), step_costs.tolist(), to_goal.tolist()):
-                if target == source or target in blocked_ids or target == anchor:
-                    continue
-                nxt = (anchor, target, mover)
-                if nxt in closed or h == math.inf:
-                    continue
-                g2 = cost + step_cost
-                heapq.heappush(heap, (g2 + h, -g2, next(counter), g2, nxt, state, (anchor, foot, source, target, carry)))
+            successors[state] = (targets[hits], cost + step_costs, cost + step_costs + to_goal, mover, carry)
+            self._push(heap, counter, closed, state, cost, *successors[state], -math.inf, f_now)
         reasons = ", ".join(f"{n} {why}" for why, n in sorted(rejected.items(), key=lambda kv: -kv[1]))
         limit = (f" after {max_expansions} expansions" if expansions > max_expansions
                  else " (none, even with every step in reach allowed)" if unreachable else "")
         raise NoPathError(f"no path from {start} to {goal}{limit}: {expansions} stances explored"
                           + (f"; steps rejected: {reasons}" if reasons else "; no step leads on"))
+
+    @staticmethod
+    def _push(heap, counter, closed, state, cost, targets, g, f, mover, carry, above: float, upto: float) -> None:
+        """Push ``state``'s successors whose f is in (``above``, ``upto``], and ``state`` again at
+        the least f beyond (partial expansion, `_search`)."""
+        tol = 1e-7    # block sides: f values that differ by rounding alone are one f
+        later = f > upto + tol
+        now = ~later if above == -math.inf else ~later & (f > above + tol)
+        source, anchor, foot = state
+        for i in np.flatnonzero(now).tolist():
+            target = int(targets[i])
+            nxt = (anchor, target, mover)
+            if nxt not in closed:
+                g2 = float(g[i])
+                heapq.heappush(heap, (float(f[i]), -g2, next(counter), g2, nxt, state,
+                                      (anchor, foot, source, target, carry)))
+        if later.any() and math.isfinite(again := float(f[later].min())):
+            heapq.heappush(heap, (again, -cost, next(counter), cost, state, _AGAIN, upto))
 
     def _require_enterable(self, goal: Face, carrying_foot: Foot | None, blocked: frozenset[Face]) -> None:
         """Fail fast when no face can step onto ``goal``: the last step's checks, tried from every

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 from collections import deque
 
 import numpy as np
@@ -117,6 +118,49 @@ def brute_force_steps(structure: Structure, start: Face, goal: Face) -> int | No
 def test_step_count_is_optimal(structure, start, goal):
     path = FaceStar(structure, G, cost="steps").path(start, goal)
     assert path.inching == brute_force_steps(structure, start, goal)
+
+
+def brute_force_inching(structure: Structure, start: Face, goal: Face, carrying_foot: Foot | None = None) -> float | None:
+    """Dijkstra over stances with the inching cost and every step checked eagerly (no heuristic,
+    no partial expansion): the cheapest walk, ending with the empty foot on ``goal`` when carrying."""
+    graph = FaceGraph(structure)
+    checker = StepChecker(graph, G)
+    first = (None, start, Foot.ONE)
+    done = set()
+    heap = [(0.0, 0, first, None)]
+    tie = 1
+    while heap:
+        cost, _, state, q = heapq.heappop(heap)
+        if state in done:
+            continue
+        done.add(state)
+        source, anchor, foot = state
+        if anchor == goal and (carrying_foot is None or foot is carrying_foot.other):
+            return cost
+        mover = foot.other
+        carry = Carry.NONE if carrying_foot is None else Carry.TIP if carrying_foot is mover else Carry.BASE
+        for target in graph.steps(anchor, G, base_foot=foot, carrying=carry):
+            if target in (source, anchor) or (anchor, target, mover) in done:
+                continue
+            plan = checker.check(StepQuery(anchor, foot, source, target, carry), q)
+            if not isinstance(plan, str):
+                heapq.heappush(heap, (cost + max(1.0, face_distance(anchor, target)), tie, (anchor, target, mover),
+                                      np.asarray(plan.q_engaged)))
+                tie += 1
+    return None
+
+
+@pytest.mark.parametrize("structure, start, goal, carrying", [
+    (structures.plane(5, 3), Face((0, 0, 0), D.PZ), Face((4, 2, 0), D.PZ), None),
+    (structures.stairs(3, 1), FLOOR(-1, 0), Face((2, 0, 2), D.PZ), None),
+    (structures.stairs(3, 2), FLOOR(-1, 1), Face((2, 1, 2), D.PZ), Foot.TWO),
+    (structures.tower(1, 3), FLOOR(-2, 0), Face((0, 0, 2), D.PZ), None),
+    (structures.pyramid(base=6, steps=3), FLOOR(-1, 2), Face((2, 2, 3), D.PZ), Foot.TWO),
+])
+def test_inching_cost_is_optimal(structure, start, goal, carrying):
+    """Partial expansion, lazy checks and the heuristic find the cost eager Dijkstra finds."""
+    path = FaceStar(structure, G).path(start, goal, carrying_foot=carrying)
+    assert path.cost == pytest.approx(brute_force_inching(structure, start, goal, carrying))
 
 
 @settings(max_examples=12, deadline=None)
