@@ -162,7 +162,10 @@ class FaceStar:
         index = g.index(self._pad)
         nodes, face = index.nodes, index.face
         goal_id, goal_half = index.id(goal), _half_centre(goal)
-        blocked_ids = np.array(sorted(index.id(f) for f in blocked if f in g), dtype=np.int64)
+        blocked_ids = [index.id(f) for f in blocked if f in g]
+        if blocked_ids:   # faces other robots stand on are no nodes for this search
+            nodes = nodes.copy()
+            nodes[blocked_ids] = False
         counter = itertools.count()
         # Search states are (source id, anchor id, anchored foot), ids from the graph's FaceIndex.
         # Heap entries: (f, -g, tie, g, state, parent state, step to check as (anchor, foot, source,
@@ -222,8 +225,6 @@ class FaceStar:
             targets = offsets + (anchor - anchor % 6)
             hits = np.flatnonzero(nodes[targets])
             hits = hits[(targets[hits] != source) & (targets[hits] != anchor)]
-            if blocked_ids.size:
-                hits = hits[~np.isin(targets[hits], blocked_ids)]
             if not hits.size:
                 continue
             if field is None:
