@@ -224,15 +224,17 @@ class FaceStar:
             offsets, half, length = index.step_table(self.geometry, carry, foot, anchor_face.direction)
             targets = offsets + (anchor - anchor % 6)
             hits = np.flatnonzero(nodes[targets])
-            hits = hits[(targets[hits] != source) & (targets[hits] != anchor)]
+            ids = targets[hits]
+            keep = (ids != source) & (ids != anchor)
+            hits, ids = hits[keep], ids[keep]
             if not hits.size:
                 continue
             if field is None:
                 to_goal = np.abs(half[hits] + (_half_centre(anchor_face) - goal_half)).sum(axis=1) / 2.0 / scale
             else:
-                to_goal = field[targets[hits]] * weight
+                to_goal = field[ids] * weight
             step_costs = np.ones(hits.size) if self.cost == "steps" else np.maximum(1.0, length[hits])
-            successors[state] = (targets[hits], cost + step_costs, cost + step_costs + to_goal, mover, carry)
+            successors[state] = (ids, cost + step_costs, cost + step_costs + to_goal, mover, carry)
             self._push(heap, counter, closed, state, cost, *successors[state], -math.inf, f_now)
         reasons = ", ".join(f"{n} {why}" for why, n in sorted(rejected.items(), key=lambda kv: -kv[1]))
         limit = (f" after {max_expansions} expansions" if expansions > max_expansions
