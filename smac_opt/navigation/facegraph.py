@@ -182,7 +182,7 @@ class Occupancy:
     def edited(self, cell: Cell, filled: bool) -> Occupancy | None:
         """A copy with ``cell`` set to ``filled``; None if ``cell`` is not ``pad`` cells inside the box."""
         rel = np.asarray(cell) - self.lo
-        if np.any(rel < self.pad) or np.any(rel >= self.shape - self.pad):
+        if not _inside(rel, self.pad, self.shape):
             return None
         out = Occupancy.__new__(Occupancy)
         out.pad, out.lo, out.shape, out.strides = self.pad, self.lo, self.shape, self.strides
@@ -221,7 +221,7 @@ class FaceIndex:
         """A copy without the ``removed`` and with the ``added`` nodes, sharing the step tables;
         None if an added face is not ``pad`` cells inside the box."""
         cells = np.array([f.cell for f in added], dtype=np.int64).reshape(-1, 3) - self.lo
-        if np.any(cells < self.pad) or np.any(cells >= self.shape - self.pad):
+        if not _inside(cells, self.pad, self.shape):
             return None
         out = FaceIndex.__new__(FaceIndex)
         out.lo, out.pad, out.shape, out.strides = self.lo, self.pad, self.shape, self.strides
@@ -301,6 +301,11 @@ class FaceIndex:
         first[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
         n = len(ids)
         return csr_matrix((costs[first], (rows[first], cols[first])), shape=(n, n)), ids
+
+
+def _inside(rel: np.ndarray, pad: int, shape: np.ndarray) -> bool:
+    """Every cell of ``rel`` (box coordinates) lies ``pad`` cells inside a box of ``shape``."""
+    return bool(np.all(rel >= pad) and np.all(rel < shape - pad))
 
 
 @lru_cache(maxsize=256)
