@@ -1,5 +1,5 @@
 """Navigation (paper §IV-B): the face graph, Face* footsteps checked at three
-checkpoints, OMPL joint motions for each step, and their OSQP minimum-time timing."""
+checkpoints, OMPL joint motions for each step, and their minimum-time timing (a QP)."""
 
 from .facegraph import FaceGraph
 from .facestar import FacePath, FaceStar, face_distance

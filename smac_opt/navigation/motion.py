@@ -2,8 +2,10 @@
 
 `plan_joint_path` plans between two joint configurations of an n-joint arm
 in a box of joint limits, given any validity test ``is_valid(q) -> bool``
-(navigation passes the FCL collision model). It is seeded, so the same seed
-gives the same path; motions are checked every ``resolution`` rad; the path
+(navigation passes the FCL collision model). It is seeded, and a search ends
+after a budget of validity checks (not of wall time), so the same seed gives
+the same path on any machine under any load; motions are checked every
+``resolution`` rad; the path
 is simplified (OMPL's `PathSimplifier`: redundant vertices dropped, then rope
 shortcuts; deterministic) and returned as numpy. Measured on 40 transfers of
 pyramid-316 x 4 that a straight line could not make: half the validity checks
@@ -36,13 +38,24 @@ PLANNERS = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "BITstar", "KPIEC
             "LBKPIECE1", "PRM")
 """OMPL geometric planners this module offers (all bound by the OMPL 2.0 wheel)."""
 _OPTIMIZING = {"RRTstar", "InformedRRTstar", "BITstar"}
+_THREADED = {"PRM"}
+"""Planners that test termination from a second thread. The solve holds the GIL, so that thread
+cannot run a Python condition: these stop on the time backstop alone (not reproducible)."""
 OMPL_SEEDS = 2**31 - 2
 """How many distinct OMPL seeds a seed is mapped onto (1 .. OMPL_SEEDS)."""
 
 
 @dataclass(frozen=True)
 class MotionConfig:
-    """Planner name, time limit (s), motion-check resolution (rad), and simplification on/off.
+    """Planner name, search budget, motion-check resolution (rad), and simplification on/off.
+
+    A search stops after ``max_checks`` validity checks: the budget that makes results
+    reproducible (PRM excepted, see `_THREADED`); ``time_limit_s`` is a backstop for slow
+    validity tests. The default budget is sized for RRTConnect; single-tree planners need more.
+    Measured on the 179 searches of pyramid-316 x 4 with OMPL timing: those that succeed take
+    738 checks at the median, 3,119 at p90 and 37,456 at most; the 10 that found nothing had
+    each spent 2 s (the old wall-clock limit) and 28,000 to 42,000 checks, a quarter of the
+    build's wall time.
 
     ``search_resolution`` (rad): the coarser check OMPL searches with when navigating; the path
     found is then checked every ``resolution`` and planned again at ``resolution`` if that finds
@@ -50,7 +63,8 @@ class MotionConfig:
     straight line could not make: 5.8 s against 23.2 s at 0.01 rad, paths as long."""
 
     planner: str = "RRTConnect"
-    time_limit_s: float = 2.0
+    max_checks: int = 20_000
+    time_limit_s: float = 20.0
     resolution: float = 0.01
     simplify: bool = True
     search_resolution: float = 0.05
@@ -62,6 +76,8 @@ class MotionConfig:
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
             raise UnknownNameError(f"unknown planner {self.planner!r}; choose one of {', '.join(PLANNERS)}")
+        if not (isinstance(self.max_checks, int) and self.max_checks > 0):
+            raise InvalidInputError(f"max_checks must be positive (a number of checks), got {self.max_checks!r}")
         if not (self.time_limit_s > 0 and self.resolution > 0 and self.search_resolution > 0
                 and (self.range is None or self.range > 0)):
             raise InvalidInputError("time_limit_s, resolution, search_resolution and range must be positive")
@@ -98,8 +114,9 @@ def plan_joint_path(is_valid: Callable[[np.ndarray], bool], start, goal, limits,
                     config: MotionConfig = MotionConfig(), seed: int = 0) -> JointPath:
     """Plan a valid path from ``start`` to ``goal`` (rad) inside ``limits`` ((low, high) per joint).
 
-    Raises `NoPathError` when the start or goal is invalid or no exact
-    solution is found within the time limit (an approximate one is never used),
+    Raises `NoPathError` when the start or goal is invalid or no exact solution
+    is found within ``config.max_checks`` validity checks (or the time backstop;
+    an approximate one is never used),
     `InvalidInputError` for a seed that is not an integer >= 0.
     """
     from ompl import base as ob
@@ -148,9 +165,13 @@ def plan_joint_path(is_valid: Callable[[np.ndarray], bool], start, goal, limits,
         planner.setRange(config.range)
     ss.setPlanner(planner)
     started = time.perf_counter()
-    status = ss.solve(ob.timedPlannerTerminationCondition(config.time_limit_s))
+    ptc = ob.timedPlannerTerminationCondition(config.time_limit_s)
+    if config.planner not in _THREADED:
+        ptc = ob.plannerOrTerminationCondition(ob.PlannerTerminationCondition(lambda: calls[0] >= config.max_checks), ptc)
+    status = ss.solve(ptc)
     if status != ob.PlannerStatus.EXACT_SOLUTION:
-        raise NoPathError(f"{config.planner} found no collision-free motion in {config.time_limit_s:g} s ({status})")
+        raise NoPathError(f"{config.planner} found no collision-free motion in {calls[0]:,} validity checks, "
+                          f"{time.perf_counter() - started:.2f} s ({status})")
     path = ss.getSolutionPath()
     if config.simplify:
         simplifier = og.PathSimplifier(si)

@@ -9,7 +9,7 @@ For each step of a `FacePath`:
    finds it collision-free, else a path OMPL plans with that model as
    validity checker;
 3. *approach*: straight down the goal's normal to the engaged pose;
-4. the joint path is timed by the OSQP minimum-time QP (`timing`) at the
+4. the joint path is timed by the minimum-time QP (`timing`, Clarabel) at the
    paper's 30 deg/s and the sizing ramp; Pinocchio RNEA along it gives the
    peak joint torques.
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -48,7 +50,9 @@ def test_big_seeds_map_deterministically_onto_ompls_range():
 def test_every_planner_gives_a_valid_path(planner):
     # planned against the wall inflated by the 0.01 rad check resolution, re-checked against the true one
     inflated = lambda q: wall(q, margin=0.01)  # noqa: E731
-    path = plan_joint_path(inflated, START, GOAL, LIMITS, config=MotionConfig(planner=planner), seed=1)
+    # the default check budget is sized for RRTConnect; single-tree RRTs need more
+    config = MotionConfig(planner=planner, max_checks=500_000, time_limit_s=5.0)
+    path = plan_joint_path(inflated, START, GOAL, LIMITS, config=config, seed=1)
     assert all(wall(q) for q in path.dense(0.001))
 
 
@@ -76,12 +80,34 @@ def test_invalid_ends_and_no_solution_raise():
         plan_joint_path(wall, START, [4.0, 0, 0, 0, 0], LIMITS)
     enclosed = lambda q: not (0.5 < np.linalg.norm(q - 2.0) < 0.8)  # noqa: E731
     with pytest.raises(NoPathError, match="no collision-free motion"):
-        plan_joint_path(enclosed, np.zeros(5), np.full(5, 2.0), LIMITS, config=MotionConfig(time_limit_s=0.2))
+        plan_joint_path(enclosed, np.zeros(5), np.full(5, 2.0), LIMITS, config=MotionConfig(max_checks=2_000))
     with pytest.raises(UnknownNameError, match="unknown planner"):
         MotionConfig(planner="AStar")
-    for bad in ({"range": 0.0}, {"search_resolution": -0.05}):
+    for bad in ({"range": 0.0}, {"search_resolution": -0.05}, {"max_checks": 0}):
         with pytest.raises(InvalidInputError, match="must be positive"):
             MotionConfig(**bad)
+
+
+def test_a_search_ends_on_its_check_budget_alike_on_a_slow_machine():
+    # the budget counts validity checks, not seconds: a slower test (as on a loaded machine)
+    # ends the same search at the same point, with the same path or the same refusal
+    def enclosed(calls, pause):
+        def valid(q):
+            calls.append(q)
+            time.sleep(pause)
+            return not (0.5 < np.linalg.norm(q - 2.0) < 0.8)
+        return valid
+
+    config = MotionConfig(max_checks=1_000)
+    runs = []
+    for pause in (0.0, 2e-4):
+        calls: list = []
+        with pytest.raises(NoPathError, match=r"in 1,0\d\d validity checks"):
+            plan_joint_path(enclosed(calls, pause), np.zeros(5), np.full(5, 2.0), LIMITS, config=config, seed=3)
+        runs.append(np.array(calls))
+    # RRTConnect looks at the budget once per iteration: it may overshoot by one extension
+    assert len(runs[0]) == len(runs[1]) and 1_000 <= len(runs[0]) < 1_100
+    assert np.array_equal(runs[0], runs[1])
 
 
 @pytest.mark.parametrize("reach", [None, 0.5, 0.1])

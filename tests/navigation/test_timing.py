@@ -1,4 +1,5 @@
-"""OSQP time-parameterization: analytic trapezoids, limits on any path, the time-scaling law."""
+"""Minimum-time time-parameterization (Clarabel, OSQP as the second route): analytic trapezoids,
+limits on any path, the time-scaling law, both solvers agreeing."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -30,8 +31,9 @@ def test_straight_line_is_the_analytic_trapezoid():
     tr = time_parameterize(np.array([[0, 0, 0, 0, 0], [1.0, 0.5, 0, 0, 0]]))
     # joint 1 leads: 1 rad at 30 deg/s with 60 deg/s^2 ramps takes D/v + v/a
     assert tr.duration == pytest.approx(1.0 / V + V / A, rel=1e-3)  # grid of 0.01 rad
-    assert np.abs(tr.qd[:, 0]).max() == pytest.approx(V, rel=1e-9)
-    assert tr.solver.name == "osqp" and tr.solver.status == "solved"
+    # an interior-point optimum approaches the speed bound from inside, to its tolerance
+    assert np.abs(tr.qd[:, 0]).max() == pytest.approx(V, rel=1e-4)
+    assert tr.solver.name == "clarabel" and tr.solver.status == "solved"
 
 
 def test_short_move_is_a_triangle():
@@ -58,13 +60,24 @@ def test_limits_hold_on_any_polyline(path):
     tr = time_parameterize(path)
     if tr.duration == 0.0:
         return
-    # the speed cap is enforced exactly (b is clipped to it); the acceleration rows to OSQP's
-    # polished accuracy, so 1e-4 relative
+    # the speed cap is enforced exactly (b is clipped to it); the acceleration rows to the
+    # solver's feasibility tolerance (Clarabel's is 1e-8), so 1e-4 relative is ample
     assert np.all(np.abs(tr.qd) <= V * (1 + 1e-9))
     assert np.all(np.abs(accelerations(tr)) <= A * (1 + 1e-4))
     # no joint can beat its own distance at full speed
     lower = np.abs(np.diff(path, axis=0)).sum(axis=0).max() / V
     assert tr.duration >= lower * (1 - 1e-9)
+
+
+@settings(max_examples=15)
+@given(paths)
+def test_clarabel_and_osqp_agree(path):
+    ipm, admm = time_parameterize(path), time_parameterize(path, solver="osqp")
+    assume(ipm.duration > 0)
+    assert (ipm.solver.name, admm.solver.name) == ("clarabel", "osqp")
+    # the same strongly convex QP: one optimum. OSQP stops at eps 1e-5 and polishes; measured
+    # agreement on 219 pieces of a pyramid build was 2e-5, so 1e-3 leaves room
+    assert ipm.duration == pytest.approx(admm.duration, rel=1e-3, abs=1e-9)
 
 
 @settings(max_examples=10)
@@ -83,6 +96,8 @@ def test_bad_input():
         time_parameterize(np.array([[0.0, np.nan]]))
     with pytest.raises(InvalidInputError, match=r"\(M, n\)"):
         time_parameterize(np.zeros(5))
+    with pytest.raises(InvalidInputError, match="unknown timing solver 'ecos'"):
+        time_parameterize(np.zeros((2, 5)), solver="ecos")
 
 
 def test_sample_interpolates_positions():
