@@ -178,6 +178,7 @@ class Occupancy:
             box[at[0]:at[0] + grid.shape[0], at[1]:at[1] + grid.shape[1], at[2]:at[2] + grid.shape[2]] = grid
         self.flat = box.ravel()
         self.strides = np.array([shape[1] * shape[2], shape[2], 1], dtype=np.int64)
+        self._ints = _ints(self.strides, self.lo)
 
     def edited(self, cell: Cell, filled: bool) -> Occupancy | None:
         """A copy with ``cell`` set to ``filled``; None if ``cell`` is not ``pad`` cells inside the box."""
@@ -185,14 +186,14 @@ class Occupancy:
         if not _inside(rel, self.pad, self.shape):
             return None
         out = Occupancy.__new__(Occupancy)
-        out.pad, out.lo, out.shape, out.strides = self.pad, self.lo, self.shape, self.strides
+        out.pad, out.lo, out.shape, out.strides, out._ints = self.pad, self.lo, self.shape, self.strides, self._ints
         out.flat = self.flat.copy()
         out.flat[rel @ self.strides] = filled
         return out
 
     def around(self, cell, offsets: np.ndarray) -> np.ndarray:
         """`FaceGraph.occupied` of ``cell + offsets`` for offsets within ``pad`` cells of a face's cell."""
-        (x, y, z), (sx, sy, _), (lx, ly, lz) = cell, self.strides, self.lo
+        (x, y, z), (sx, sy, _, lx, ly, lz) = cell, self._ints
         return self.flat[(x - lx) * sx + (y - ly) * sy + (z - lz) + offsets @ self.strides]
 
 
@@ -210,6 +211,7 @@ class FaceIndex:
         shape = (arr[:, :3].max(axis=0) + pad + 1 - lo) if len(arr) else np.ones(3, np.int64)
         self.lo, self.pad, self.shape = lo, pad, shape
         self.strides = np.array([shape[1] * shape[2] * 6, shape[2] * 6, 6], dtype=np.int64)
+        self._ints = _ints(self.strides, lo)
         self.nodes = np.zeros(int(np.prod(shape)) * 6, dtype=bool)
         self.nodes[(arr[:, :3] - lo) @ self.strides + arr[:, 3]] = True
         self._faces: dict[int, Face] = {}
@@ -224,7 +226,7 @@ class FaceIndex:
         if not _inside(cells, self.pad, self.shape):
             return None
         out = FaceIndex.__new__(FaceIndex)
-        out.lo, out.pad, out.shape, out.strides = self.lo, self.pad, self.shape, self.strides
+        out.lo, out.pad, out.shape, out.strides, out._ints = self.lo, self.pad, self.shape, self.strides, self._ints
         out.nodes = self.nodes.copy()
         out.nodes[[self.id(f) for f in removed]] = False
         out.nodes[[self.id(f) for f in added]] = True
@@ -233,14 +235,13 @@ class FaceIndex:
         return out
 
     def id(self, face: Face) -> int:
-        (x, y, z), (sx, sy, sz), (lx, ly, lz) = face.cell, self.strides, self.lo
-        return int((x - lx) * sx + (y - ly) * sy + (z - lz) * sz + face.direction)
+        (x, y, z), (sx, sy, sz, lx, ly, lz) = face.cell, self._ints
+        return (x - lx) * sx + (y - ly) * sy + (z - lz) * sz + face.direction   # an int: IntEnum
 
     def face(self, i: int) -> Face:
         f = self._faces.get(i)
         if f is None:
-            sx, sy, sz = (int(v) for v in self.strides)
-            lx, ly, lz = (int(v) for v in self.lo)
+            sx, sy, sz, lx, ly, lz = self._ints
             f = Face((i // sx + lx, i % sx // sy + ly, i % sy // sz + lz), Direction(i % 6))
             self._faces[i] = f
         return f
@@ -301,6 +302,12 @@ class FaceIndex:
         first[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
         n = len(ids)
         return csr_matrix((costs[first], (rows[first], cols[first])), shape=(n, n)), ids
+
+
+def _ints(strides, lo) -> tuple[int, ...]:
+    """Strides and low corner as Python ints, for index arithmetic on one cell (numpy scalars
+    cost several times more there)."""
+    return (*(int(v) for v in strides), *(int(v) for v in lo))
 
 
 def _inside(rel: np.ndarray, pad: int, shape: np.ndarray) -> bool:

@@ -50,3 +50,32 @@ def test_a_stance_checker_sees_blocks_added_and_removed_in_place(paper):
     world.sync(plate)
     assert checker.stance_free and all(checker.is_free(x) for x in q)
     assert np.array_equal(checker.is_free_many(np.array(q)), np.ones(len(q), dtype=bool))
+
+
+def _hits(world: CollisionWorld, cell) -> bool:
+    """Does a small ball at ``cell``'s centre touch a block of ``world``'s broadphase?"""
+    import fcl
+
+    probe = fcl.CollisionObject(fcl.Sphere(0.2 * L), fcl.Transform((np.asarray(cell, float) + 0.5) * L))
+    data = fcl.CollisionData()
+    world.manager.collide(probe, data, fcl.defaultCollisionCallback)
+    return data.result.is_collision
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 11), st.integers(0, 11), st.integers(1, 2)), min_size=1, max_size=14,
+                unique=True))
+def test_blocks_synced_one_by_one_are_found_before_the_tree_is_rebalanced(added):
+    # sync rebalances the broadphase tree only after edits of a tenth of it (here about 14 of
+    # 144 blocks): every block must be found by a query at once, and a removed one no longer
+    plate = {(x, y, 0) for x in range(12) for y in range(12)}
+    world, blocks = CollisionWorld(plate, L), set(plate)
+    for cell in added:
+        blocks.add(cell)
+        world.sync(blocks)
+        assert _hits(world, cell)
+    for cell in added:
+        blocks.discard(cell)
+        world.sync(blocks)
+        assert not _hits(world, cell)
+    assert world.cells == CollisionWorld(blocks, L).cells
