@@ -321,7 +321,7 @@ class CollisionChecker:
         self._pairs = pairs
         self._pairs_i = np.array([i for i, _ in pairs], dtype=int)
         self._pairs_j = np.array([j for _, j in pairs], dtype=int)
-        bounds = np.array([p.bound for p in self.parts])
+        bounds = self._bounds = np.array([p.bound for p in self.parts])
         self._pair_reach2 = (bounds[self._pairs_i] + bounds[self._pairs_j]) ** 2
         self._robot = fcl.DynamicAABBTreeCollisionManager()
         self._robot.registerObjects([self._objects[i] for i in self._moving])
@@ -378,18 +378,29 @@ class CollisionChecker:
         R, c = placed
         return np.array([self._free_placed(R[k], c[k]) for k in range(n)], dtype=bool)
 
-    def all_free(self, Q, stride: int = 8) -> bool:
+    def all_free(self, Q, stride: int = 8, *, near: np.ndarray | None = None) -> bool:
         """Every row of ``Q`` (N, 5) `is_free`: as ``is_free_many(Q).all()``, but every ``stride``-th
         row first and stopping at the first collision (a dense path that collides usually does
-        so over a stretch, found in the sparse pass)."""
+        so over a stretch, found in the sparse pass).
+
+        ``near`` (K, 3): cells just filled, the rows known free of every block before them. Only
+        the rows where a part comes within its bounding sphere of one of those blocks are
+        checked. Exact: a block the world loses cannot make a row collide, and one that became
+        exposed was touched by no row before (it was walled in by blocks no row touched)."""
         if not (isinstance(stride, int) and stride >= 1):
             raise InvalidInputError(f"all_free takes a stride of 1 or more rows, got {stride!r}")
         n, placed = self._placed_rows(Q, "all_free")
         if placed is None:
             return n == 0
         R, c = placed
-        order = np.concatenate([np.arange(0, n, stride), np.flatnonzero(np.arange(n) % stride)])
-        return all(self._free_placed(R[k], c[k]) for k in order)
+        rows = np.arange(n)
+        if near is not None:
+            centres = (np.asarray(near, dtype=float).reshape(-1, 3) + 0.5) * self.world.block_side
+            reach = self._bounds + self.world.block_side * math.sqrt(3) / 2    # part sphere + block's
+            gap = c[:, :, None, :] - centres[None, None]
+            rows = np.flatnonzero(((gap * gap).sum(axis=-1) < reach[None, :, None] ** 2).any(axis=(1, 2)))
+        order = np.concatenate([rows[::stride], rows[np.arange(len(rows)) % stride != 0]])
+        return all(self._free_placed(R[k], c[k]) for k in order.tolist())
 
     def _placed_rows(self, Q, what: str) -> tuple[int, tuple[np.ndarray, np.ndarray] | None]:
         """The number of rows of ``Q`` (N, 5) and their parts' world rotations and centres (one
@@ -492,7 +503,9 @@ class CollisionChecker:
         return cdata.result.is_collision
 
     def _free_placed(self, R: np.ndarray, c: np.ndarray) -> bool:
-        if self._floor_near and bool((self._floor_depth(R, c) < 0).any()):
+        # a part whose bounding sphere stays above the floor cannot touch it: the exact depth only
+        # for the others (most poses have none, and the depth is the costlier test)
+        if self._floor_near and bool((c[:, 2] < self._bounds).any()) and bool((self._floor_depth(R, c) < 0).any()):
             return False
         for i in self._moving:
             self._set(i, R[i], c[i])

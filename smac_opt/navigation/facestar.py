@@ -206,7 +206,7 @@ class FaceStar:
             if expansions > max_expansions:
                 break
             if expansions == ENTERABLE_CHECK_AFTER and not prechecked:
-                self._require_enterable(goal, carrying_foot, blocked)  # a long search: is the goal isolated?
+                self._require_enterable(goal, carrying_foot, goal_foot, blocked)  # a long search: is the goal isolated?
                 prechecked = True
             if expansions == FIELD_AFTER and field is None:  # a long search: start over, better informed
                 modes = tuple((_carry(carrying_foot, f.other), f) for f in (Foot.ONE, Foot.TWO))
@@ -260,11 +260,14 @@ class FaceStar:
         if later.any() and math.isfinite(again := float(f[later].min())):
             heapq.heappush(heap, (again, -cost, next(counter), cost, state, _AGAIN, upto))
 
-    def _require_enterable(self, goal: Face, carrying_foot: Foot | None, blocked: frozenset[Face]) -> None:
-        """Fail fast when no face can step onto ``goal``: the last step's checks, tried from every
-        face in reach of it (the step relation is symmetric: anchor and tip swap, and so does a block)."""
+    def _require_enterable(self, goal: Face, carrying_foot: Foot | None, goal_foot: Foot | None,
+                           blocked: frozenset[Face]) -> None:
+        """Fail fast when no face can step onto ``goal`` (with ``goal_foot``, if given): the last
+        step's checks, tried from every face in reach of it (the step relation is symmetric: anchor
+        and tip swap, and so does a block). Those checks are of the goal's poses alone, which do not
+        depend on the pose the step starts from, so a refusal here is exact."""
         reasons: dict[str, int] = {}
-        for foot in (Foot.ONE, Foot.TWO):
+        for foot in (Foot.ONE, Foot.TWO) if goal_foot is None else (goal_foot.other,):
             carry = _carry(carrying_foot, foot.other)
             back = {Carry.TIP: Carry.BASE, Carry.BASE: Carry.TIP}.get(carry, carry)
             for face in self.graph.steps(goal, self.geometry, base_foot=foot.other, carrying=back):

@@ -167,7 +167,8 @@ def plan_joint_path(is_valid: Callable[[np.ndarray], bool], start, goal, limits,
     started = time.perf_counter()
     ptc = ob.timedPlannerTerminationCondition(config.time_limit_s)
     if config.planner not in _THREADED:
-        ptc = ob.plannerOrTerminationCondition(ob.PlannerTerminationCondition(lambda: calls[0] >= config.max_checks), ptc)
+        spent = ob.PlannerTerminationCondition(lambda: calls[0] >= config.max_checks)
+        ptc = ob.plannerOrTerminationCondition(spent, ptc)
     status = ss.solve(ptc)
     if status != ob.PlannerStatus.EXACT_SOLUTION:
         raise NoPathError(f"{config.planner} found no collision-free motion in {calls[0]:,} validity checks, "

@@ -171,13 +171,15 @@ class Navigator:
                 return StepMotion(step, trajectory, self._peak_torque(step, trajectory), False)
         checker = self.checker.stance_checker(step)
         tried = set()
-        for offsets, _, trajectory, waypoints in entries:   # blocks near it changed: is it still clear?
+        for offsets, then, trajectory, waypoints in entries:   # blocks near it changed: is it still clear?
             if id(trajectory) in tried:
                 continue
             tried.add(id(trajectory))
-            if self._clear(checker, waypoints):
+            now = occupied(origin + offsets @ R.T)
+            filled = origin + offsets[now & ~then] @ R.T       # only these can be in its way now
+            if self._clear(checker, waypoints, near=filled):
                 self.motion_cache_hits += 1
-                entries.append((offsets, occupied(origin + offsets @ R.T), trajectory, waypoints))
+                entries.append((offsets, now, trajectory, waypoints))
                 return StepMotion(step, trajectory, self._peak_torque(step, trajectory), False)
         lift = [self._straight(step, step.source, q_from, lifting=True)] \
             if q_from is not None and step.q_disengaged is not None else []
@@ -225,10 +227,11 @@ class Navigator:
             out.append(q)
         return np.array(out)
 
-    def _clear(self, checker, waypoints: np.ndarray) -> bool:
-        """Every point of the dense path, but the engaged ends, is collision free."""
+    def _clear(self, checker, waypoints: np.ndarray, near: np.ndarray | None = None) -> bool:
+        """Every point of the dense path, but the engaged ends, is collision free (``near``: see
+        `CollisionChecker.all_free`)."""
         dense = densify(waypoints, self.motion.resolution)
-        return len(dense) <= 2 or checker.all_free(dense[1:-1])
+        return len(dense) <= 2 or checker.all_free(dense[1:-1], near=near)
 
     def _collides(self, step: StepPlan, checker, waypoints: np.ndarray) -> None:
         """Raise `NoPathError` naming the first colliding point of a path `_clear` refused."""

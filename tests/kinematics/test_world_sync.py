@@ -11,6 +11,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from smac_opt.design import InchwormGeometry
 from smac_opt.kinematics import CollisionChecker, CollisionWorld, Dock, Stance, solve_ik
 from smac_opt.lattice import Direction, Face
 
@@ -79,3 +80,24 @@ def test_blocks_synced_one_by_one_are_found_before_the_tree_is_rebalanced(added)
         world.sync(blocks)
         assert not _hits(world, cell)
     assert world.cells == CollisionWorld(blocks, L).cells
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.lists(st.tuples(st.integers(-2, 5), st.integers(-2, 4), st.integers(1, 3)),
+                                           min_size=1, max_size=6, unique=True))
+def test_a_path_free_before_blocks_were_added_is_checked_near_them_alone(seed, added):
+    # oracle: every row checked against the whole world after the blocks came (is_free), for
+    # rows free before them; all_free(near=added) looks only at rows that come near the blocks
+    paper = InchwormGeometry.paper()
+    plate = {(x, y, 0) for x in range(4) for y in range(3)}
+    world = CollisionWorld(plate, L)
+    checker = CollisionChecker(paper, world, Stance(Dock(Face((1, 1, 0), Direction.PZ))))
+    lo, hi = np.asarray(paper.joint_limits).T
+    Q = np.random.default_rng(seed).uniform(lo, hi, size=(200, 5))
+    Q = Q[checker.is_free_many(Q)]
+    world.sync(plate | set(added))
+    if not checker.stance_free:     # a block on the docked foot: nothing is free, near or not
+        assert not checker.all_free(Q, near=np.array(added)) or len(Q) == 0
+        return
+    for q in Q:
+        assert checker.all_free(q[None], near=np.array(added)) == checker.is_free(q)

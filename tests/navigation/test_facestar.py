@@ -182,6 +182,26 @@ def test_no_path_into_a_deep_shaft():
         FaceStar(s, G).path(FLOOR(-1, -1), Face((1, 1, 0), D.PZ))
 
 
+def test_the_goal_precheck_counts_only_the_foot_the_walk_must_end_with(monkeypatch):
+    # a goal only foot TWO can step onto (a check stubbed to refuse foot ONE there), asked with
+    # foot ONE on it: refused at the precheck, not after a search of every stance. Asked with
+    # foot TWO, the precheck passes and the walk is found
+    s = structures.plane(8, 1)
+    fs = FaceStar(s, G)
+    real = fs.checker.check
+    start, goal = Face((0, 0, 0), D.PZ), Face((7, 0, 0), D.PZ)
+
+    def one_cannot_step_on_the_goal(query, q):
+        moves_one = query.base_foot is Foot.TWO
+        return "goal out_of_reach" if moves_one and query.target == goal else real(query, q)
+
+    monkeypatch.setattr(fs.checker, "check", one_cannot_step_on_the_goal)
+    with pytest.raises(NoPathError, match=r"no face can step onto it \(\d+ goal out_of_reach\)"):
+        fs.path(start, goal, start_foot=Foot.TWO, goal_foot=Foot.ONE)
+    fs._refused.clear()
+    assert fs.path(start, goal, start_foot=Foot.ONE, goal_foot=Foot.TWO).steps
+
+
 def test_no_path_between_separated_regions_exhausts_the_search():
     # inside a closed hollow cube the robot could step onto the bottom, but it cannot get in:
     # the search explores every outside stance and says so
