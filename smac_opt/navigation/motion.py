@@ -5,12 +5,11 @@ in a box of joint limits, given any validity test ``is_valid(q) -> bool``
 (navigation passes the FCL collision model). It is seeded, and a search ends
 after a budget of validity checks (not of wall time), so the same seed gives
 the same path on any machine under any load; motions are checked every
-``resolution`` rad; the path
-is simplified (OMPL's `PathSimplifier`: redundant vertices dropped, then rope
-shortcuts; deterministic) and returned as numpy. Measured on 40 transfers of
-pyramid-316 x 4 that a straight line could not make: half the validity checks
-of `simplifySolution` (3.0 s against 6.1 s) and paths 10 % shorter in joint
-space (169 against 189 rad summed).
+``resolution`` rad; the path is simplified (OMPL's `PathSimplifier`:
+redundant vertices dropped, then rope shortcuts; deterministic) and returned
+as numpy. Measured on 40 transfers of pyramid-316 x 4 that a straight line
+could not make: half the validity checks of `simplifySolution` (3.0 s against
+6.1 s) and paths 10 % shorter in joint space (169 against 189 rad summed).
 
 Seeds are integers >= 0 (a negative one is `InvalidInputError`). OMPL
 refuses 0, so each seed is mapped deterministically to ``seed % OMPL_SEEDS

@@ -6,16 +6,16 @@ is the bound b <= v_j^2 / q'_j^2; the acceleration limit between grid
 points is linear in b (see `_topp_qp`). The time-optimal profile is the
 pointwise-largest feasible b (the classic convex TOPP formulation), found
 as the QP min sum (b - cap)^2 with cap the speed bound. Motions go from rest
-to rest.
+to rest. Defaults: the paper's 30 deg/s joint speed and the trapezoidal ramp
+the motors were sized for (design `TrapezoidalProfile`, 20 deg/s^2), so a
+timed motion never asks more of a joint than the sizing assumed.
 
 The QP is solved by Clarabel (interior point) unless ``solver="osqp"`` is
 asked. Measured on the 219 path pieces of a pyramid-316 build with OMPL
 timing: Clarabel 7.0 ms a piece in 12 iterations (at most 19), OSQP 24 ms in
 1,000 to 18,000 ADMM iterations (its rho and tolerance settings brought it to
-16 ms at best); the durations agree to 2e-5. OSQP stays as the second route the
-tests compare against. Defaults: the paper's 30 deg/s joint speed and the trapezoidal ramp
-the motors were sized for (design `TrapezoidalProfile`, 20 deg/s^2), so a
-timed motion never asks more of a joint than the sizing assumed.
+16 ms at best); the durations agree to 2e-5. OSQP stays as the second route
+the tests compare against.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..design.torque import PAPER_SPEED, TrapezoidalProfile
-from ..errors import InvalidInputError, SolverError
+from ..errors import InvalidInputError, SolverError, UnknownNameError
 from ..solvers import SolverInfo
 from .motion import densify
 
@@ -94,7 +94,7 @@ def time_parameterize(path: np.ndarray, limits: TimingLimits = TimingLimits(), *
     if not max_step > 0:
         raise InvalidInputError("max_step must be positive")
     if solver not in SOLVERS:
-        raise InvalidInputError(f"unknown timing solver {solver!r}: use one of {', '.join(SOLVERS)}")
+        raise UnknownNameError(f"unknown timing solver {solver!r}: use one of {', '.join(SOLVERS)}")
     vmax, amax = limits.arrays(path.shape[1])
     keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 0])
     path = path[keep]

@@ -11,7 +11,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from smac_opt.errors import InvalidInputError
+from smac_opt.errors import InvalidInputError, UnknownNameError
 from smac_opt.navigation.timing import (
     DEFAULT_JOINT_ACCELERATION, PAPER_JOINT_SPEED, JointTrajectory, TimingLimits, time_parameterize,
 )
@@ -96,7 +96,7 @@ def test_bad_input():
         time_parameterize(np.array([[0.0, np.nan]]))
     with pytest.raises(InvalidInputError, match=r"\(M, n\)"):
         time_parameterize(np.zeros(5))
-    with pytest.raises(InvalidInputError, match="unknown timing solver 'ecos'"):
+    with pytest.raises(UnknownNameError, match="unknown timing solver 'ecos'"):
         time_parameterize(np.zeros((2, 5)), solver="ecos")
 
 
