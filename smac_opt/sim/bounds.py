@@ -140,7 +140,7 @@ from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra, shortest_path
 
 from ..design.geometry import InchwormGeometry
@@ -263,6 +263,15 @@ def _keys(xyz: np.ndarray, d: np.ndarray | None = None) -> np.ndarray:
     return key if d is None else key * 6 + d.astype(np.int64)
 
 
+def _unique(keys: np.ndarray) -> np.ndarray:
+    """The sorted distinct values of the integer array ``keys``: `np.unique` by a sort. numpy 2's
+    hash-based `np.unique` is many times slower on large integer arrays (numpy issue 31969;
+    measured here: 8.1 s against 0.22 s on 19 million keys, 12 of the 27 s of the graph of a
+    11,324-block pyramid)."""
+    out = np.sort(keys, axis=None)
+    return out[np.concatenate([[True], out[1:] != out[:-1]])] if len(out) else out
+
+
 def _lookup(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
     """Index of each key in ``sorted_keys``, -1 where absent."""
     pos = np.searchsorted(sorted_keys, keys)
@@ -288,7 +297,7 @@ class _Graph:
         hops = np.abs(self.stances[:, None, :3] - homes[None, :, :]).sum(axis=2).min(axis=1)
         self.update = 2.0 * timing.hop * hops                         # U(s)
         by_dir = {d: np.flatnonzero(self.stances[:, 3] == int(d)) for d in DIRECTIONS}
-        solid = np.unique(_keys(np.array([(x, y, -1) for x, y in fl.columns()] + list(cells), np.int64)))
+        solid = _unique(_keys(np.array([(x, y, -1) for x, y in fl.columns()] + list(cells), np.int64)))
 
         def related(which: str):
             """(stance index, target stance index) of every step of relation ``which`` between stances."""
@@ -301,10 +310,10 @@ class _Graph:
                 xyz = self.stances[idx, None, :3] + rel[None, :, :3]
                 found = _lookup(self.stance_keys, _keys(xyz, np.broadcast_to(rel[None, :, 3], xyz.shape[:2])))
                 keep = found >= 0
-                src.append(np.broadcast_to(idx[:, None], keep.shape)[keep])
-                tgt.append(found[keep])
+                src.append(np.broadcast_to(idx[:, None], keep.shape)[keep].astype(np.int32))
+                tgt.append(found[keep].astype(np.int32))
             if not src:
-                return np.zeros(0, np.int64), np.zeros(0, np.int64)
+                return np.zeros(0, np.int32), np.zeros(0, np.int32)
             return np.concatenate(src), np.concatenate(tgt)
 
         # a pick grips a +z face: the block's cell is that face's
@@ -328,13 +337,13 @@ class _Graph:
             attach = self.stances[idx, None, :3] + r[None, :, :3]
             ok = (attach[..., 2] < 0) | (_lookup(solid, _keys(attach)) >= 0)
             key = _keys(attach + vec[None, :, :])
-            pair = np.unique(np.broadcast_to(idx[:, None], ok.shape)[ok].astype(np.int64) * (1 << 34) + key[ok])
+            pair = _unique(np.broadcast_to(idx[:, None], ok.shape)[ok].astype(np.int64) * (1 << 34) + key[ok])
             qs.append(pair >> 34)
             qk.append(pair & ((1 << 34) - 1))
         qs = np.concatenate(qs) if qs else np.zeros(0, np.int64)
         qk = np.concatenate(qk) if qk else np.zeros(0, np.int64)
         feeds = np.array([(x, y, 0) for x, y in site.feeds], dtype=np.int64).reshape(-1, 3)
-        cell_keys = np.unique(np.concatenate([qk, _keys(feeds), _keys(np.array(cells, np.int64).reshape(-1, 3))]))
+        cell_keys = _unique(np.concatenate([qk, _keys(feeds), _keys(np.array(cells, np.int64).reshape(-1, 3))]))
         self.cell_keys = cell_keys
         nc = len(cell_keys)
         self.feed_nodes = _lookup(cell_keys, _keys(feeds))
@@ -347,13 +356,16 @@ class _Graph:
         place_s, place_c = qs[qc >= 0], qc[qc >= 0]
         cs, ct = related("carry")
         t = timing
-        src = np.concatenate([pick_src, h0 + place_s, h1 + place_s, h0 + cs, h1 + cs])
-        dst = np.concatenate([pick_dst, place_c, place_c, h1 + ct, h1 + ct])
+        # node ids fit int32 (scipy's own index type): half the memory of int64 on the carry
+        # edges, which are most of it (66 million at 11,324 blocks)
+        src = np.concatenate([pick_src, h0 + place_s, h1 + place_s, h0 + cs, h1 + cs], dtype=np.int32)
+        dst = np.concatenate([pick_dst, place_c, place_c, h1 + ct, h1 + ct], dtype=np.int32)
         w = np.concatenate([t.handle + self.update[pick_dst - h0], np.full(2 * len(place_s), t.handle),
                             np.full(len(cs), t.step - t.discount), np.full(len(cs), t.step)])
-        self.edges, self.nodes = (src, dst, w), nc + 2 * ns
+        self.nodes = nc + 2 * ns
         self._legs = (pick_src, pick_dst - h0, place_s, place_c, cs, ct)
         self.carrying = _matrix(src, dst, w, nc + 2 * ns)
+        del src, dst, w
         self._pick_src, self._pick_dst = pick_src, pick_dst - h0
         es, et = related("empty")
         es, et = np.concatenate([es, cs]), np.concatenate([et, ct])      # steps empty or carrying
@@ -370,17 +382,17 @@ class _Graph:
         grip = np.unique(np.concatenate([self.gripping(k) for k in range(len(site.feeds))]))
         if not len(grip):
             return 0.0
-        both = ((self.walking + self.walking.T) > 0).astype(float)
-        phi = dijkstra(both, indices=grip, min_only=True, unweighted=True)
+        phi = dijkstra(self.walking, directed=False, indices=grip, min_only=True, unweighted=True)
         phi = np.where(np.isfinite(phi), phi, 0.0)
         starts = self.stance_index(site.robot_starts)
         best = 0.0
         top = int(phi.max())
-        src = np.concatenate([pick_src, nc + place_s, nc + cs])
-        dst = np.concatenate([nc + pick_s, place_c, nc + ct])
+        src = np.concatenate([pick_src, nc + place_s, nc + cs], dtype=np.int32)
+        dst = np.concatenate([nc + pick_s, place_c, nc + ct], dtype=np.int32)
         graph = _matrix(src, dst, np.arange(1.0, len(src) + 1), nc + ns)   # no parallel edges: data = edge + 1
         assert graph.nnz == len(src), "parallel edges in the relaxed carrying graph"
-        order = graph.data.astype(np.int64) - 1
+        order = graph.data.astype(np.int32) - 1
+        del src, dst
         for cap in sorted({c for c in (0, 1, 2, 3, 5, 8, 13, 21) if c < top} | {top}):
             f = np.minimum(phi, cap)
             w = np.concatenate([t.handle + self.update[pick_s], np.full(len(place_s), t.handle),
@@ -401,7 +413,7 @@ class _Graph:
 def _matrix(src, dst, w, n):
     """A sparse graph keeping the cheapest of parallel edges (coo -> csr would add them up)."""
     src, dst, w = (np.asarray(a) for a in (src, dst, w))
-    m = coo_matrix((w.astype(float), (src, dst)), shape=(n, n)).tocsr()
+    m = coo_matrix((w.astype(float, copy=False), (src, dst)), shape=(n, n)).tocsr()
     edges = m.nnz
     m.sum_duplicates()
     if m.nnz == edges:      # no parallel edges: the usual case, the relations' rows are unique
@@ -411,6 +423,18 @@ def _matrix(src, dst, w, n):
     first = np.ones(len(src), bool)
     first[1:] = (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])
     return coo_matrix((w[first].astype(float), (src[first], dst[first])), shape=(n, n)).tocsr()
+
+
+def _with_sources(m, edges: Sequence[tuple[np.ndarray, np.ndarray]]):
+    """The n x n csr graph ``m`` with a node added for each (targets, weights) of ``edges``, whose
+    only edges go out of it to those targets (each target once): ``m``'s arrays are reused as
+    they are, not gathered into edge lists again (that took 2.4 GB at 11,324 blocks)."""
+    n, k = m.shape[0], len(edges)
+    counts = np.cumsum([len(c) for c, _ in edges], dtype=m.indptr.dtype)
+    indptr = np.concatenate([m.indptr, m.indptr[-1] + counts])
+    indices = np.concatenate([m.indices, *(c for c, _ in edges)], dtype=m.indices.dtype)
+    data = np.concatenate([m.data, *(w for _, w in edges)])
+    return csr_matrix((data, indices, indptr), shape=(n + k, n + k))
 
 
 def lower_bound(cells: Iterable[Cell], site: Site, *, config: SimConfig | None = None,
@@ -446,10 +470,9 @@ def lower_bound(cells: Iterable[Cell], site: Site, *, config: SimConfig | None =
     grips = [g.gripping(k) for k in range(nf)]
     first_pick = np.array([max(t.interval, float(arrive[gr].min())) if len(gr) else math.inf for gr in grips])
     # E_k(c): a block fed at k and picked (no sooner than I, nor than a robot there) gets to c
-    src = np.concatenate([np.full(len(gr), g.nodes + k) for k, gr in enumerate(grips)] + [g.edges[0]])
-    dst = np.concatenate([h0 + gr for gr in grips] + [g.edges[1]])
-    w = np.concatenate([np.maximum(t.interval, arrive[gr]) + t.handle + g.update[gr] for gr in grips] + [g.edges[2]])
-    timed = dijkstra(_matrix(src, dst, w, g.nodes + nf), indices=g.nodes + np.arange(nf))[:, targets]
+    fed = _with_sources(g.carrying, [(h0 + gr, np.maximum(t.interval, arrive[gr]) + t.handle + g.update[gr])
+                                     for gr in grips])
+    timed = dijkstra(fed, indices=g.nodes + np.arange(nf))[:, targets]
     remaining = np.where(np.isfinite(dist), dist, np.inf).min(axis=1) - t.handle        # r_k
     feed = _feed_bound(len(cells), first_pick, timed.min(axis=1), remaining, t, robots,
                        [float(g.update[gr].min()) if len(gr) else 0.0 for gr in grips])

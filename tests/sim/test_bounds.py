@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 from hypothesis import given, reject, settings
 from hypothesis import strategies as st
@@ -16,6 +17,7 @@ from smac_opt.kinematics.reachability import RelativeFace, to_relative
 from smac_opt.lattice import Direction, Face
 from smac_opt.site import FloorExtent, Site, feed_layout
 from smac_opt.sim import LowerBound, MoveSet, SimConfig, lower_bound, lower_bound_s
+from smac_opt.sim.bounds import _unique
 
 from sim.bruteforce import Rules, cube_rules, optimum, top_rules
 
@@ -240,3 +242,10 @@ def test_the_bound_is_a_small_frozen_record():
                                 "feeds"}
     with pytest.raises(dataclasses.FrozenInstanceError):
         b.work_s = 0.0  # type: ignore[misc]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.integers(-(2**40), 2**40), max_size=60))
+def test_the_sort_based_unique_is_numpys(values):
+    keys = np.array(values, dtype=np.int64)
+    assert np.array_equal(_unique(keys), np.unique(keys))
