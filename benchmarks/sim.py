@@ -14,7 +14,7 @@ and the replay checker's verdict on the event log.
 ``--scale BLOCKSxROBOTS,...``: larger stepped pyramids (the size is rounded to the nearest
 pyramid of 2-cell steps: 3176, 5860, 9732, 11324, 17116 ...), paper timing, graph divisions:
 plan and simulation wall time, events per second, the replay verdict, peak resident memory
-of the process so far, and messages per placed block by kind.
+of the process so far, messages per placed block by kind, and per query with its mean hops.
 """
 
 from __future__ import annotations
@@ -66,7 +66,8 @@ def scale_run(blocks: int, robots: int) -> None:
           f"({len(result.events) / (t2 - t1):.0f} logged events/s, {simpy_events / (t2 - t1):.0f} SimPy events/s) | "
           f"{'complete' if result.success else 'FAILED'} {result.blocks_placed}/{result.blocks_required}, "
           f"makespan {result.makespan_s / 3600:.1f} h, replay {checked} | "
-          f"peak RSS {peak:.2f} GiB | messages per placed block {per_block}", flush=True)
+          f"peak RSS {peak:.2f} GiB | messages per placed block {per_block}, per query "
+          f"{result.queries['messages_per_query']} over {result.queries['mean_hops']} hops on average", flush=True)
 
 
 def main() -> None:

@@ -61,6 +61,9 @@ class SimResult:
     """Messages by kind: ``query`` (routed to the home block and back), ``announcement`` (floods),
     ``heartbeat`` (neighbour polls)."""
     lower_bound: LowerBound | None = None
+    queries: dict = field(default_factory=dict)
+    """Queries routed to a home block: ``count``, ``mean_hops`` (one way) and ``messages_per_query``
+    (2 x hops with no loss, paper §V-B; more when messages are lost and sent again)."""
 
     @property
     def ratio_to_lower_bound(self) -> float:
@@ -77,7 +80,7 @@ class SimResult:
                 "violations": list(self.violations),
                 "planner_wall_s": self.planner_wall_s, "wall_s": self.wall_s,
                 "scaffold_placed": self.scaffold_placed, "scaffold_removed": self.scaffold_removed,
-                "messages_by_kind": dict(self.messages_by_kind)}
+                "messages_by_kind": dict(self.messages_by_kind), "queries": dict(self.queries)}
 
     def write_events(self, path: str | os.PathLike) -> None:
         """The event log as JSON Lines, written atomically."""
@@ -102,7 +105,15 @@ class SimResult:
         return cls(ok, sim.failure, len(sim.placed_at), required, makespan, sum(r.steps for r in sim.robots),
                    robots, sum(r.ferried for r in sim.robots), sim.network.messages, sim.network.bytes,
                    bound.total_s, tuple(sim.violations), sim.plan.wall_time + sim.nav_wall_s, wall_s,
-                   tuple(sim.events), *_scaffold_counts(sim), dict(sorted(sim.network.sent.items())), bound)
+                   tuple(sim.events), *_scaffold_counts(sim), dict(sorted(sim.network.sent.items())), bound,
+                   _queries(sim.network))
+
+
+def _queries(net) -> dict:
+    """The summary's ``queries`` (`SimResult.queries`)."""
+    n = net.queries
+    return {"count": n, "mean_hops": round(net.query_hops / n, 3) if n else 0.0,
+            "messages_per_query": round(net.sent["query"] / n, 3) if n else 0.0}
 
 
 def _busy_seconds(events) -> dict[int, float]:

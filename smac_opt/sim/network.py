@@ -108,6 +108,7 @@ class BlockNetwork:
         self.messages = 0
         self.bytes = 0
         self.sent: Counter[str] = Counter()   # messages by kind: query, announcement, heartbeat
+        self.queries = self.query_hops = 0    # queries routed, and their hops one way in all
         self._declared: set[tuple[Cell, Cell]] = set()
         self._declared_events: dict[Cell, simpy.Event] = {}
         self._fields: dict[Cell, dict[Cell, int]] = {}   # origin -> hops of every block it reaches
@@ -208,6 +209,8 @@ class BlockNetwork:
         if hops is None:
             return None
         self._count("query", 2 * hops if tries is None else sum(tries))
+        self.queries += 1
+        self.query_hops += hops
         return hops
 
     def announce(self, origin: Cell, home: Cell) -> int | None:

@@ -8,6 +8,7 @@ messages `announce` counts without stepping).
 from __future__ import annotations
 
 import networkx as nx
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -85,6 +86,10 @@ def test_a_build_reports_its_messages_by_kind():
     assert sum(r.messages_by_kind.values()) == r.messages and r.bytes == 62 * r.messages
     assert r.messages_by_kind["query"] % 2 == 0  # no loss: one message per hop there and one back
     assert r.to_dict()["messages_by_kind"] == r.messages_by_kind
+    # the paper's route: 2 x hops a query, within issue 12's 2 x (mean hops + 1)
+    q = r.to_dict()["queries"]
+    assert q["count"] > 0 and q["messages_per_query"] == pytest.approx(2 * q["mean_hops"], abs=1e-3)
+    assert q["count"] * q["messages_per_query"] == pytest.approx(r.messages_by_kind["query"], rel=1e-3)
 
 
 def test_a_robot_queries_the_nearest_of_several_home_blocks():
