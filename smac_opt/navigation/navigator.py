@@ -165,17 +165,18 @@ class Navigator:
                None if q_from is None else tuple(np.round(q_from, 6)), step.q_above, step.q_engaged)
         occupied = self.facestar.graph.occupied
         entries = self._motions.setdefault(key, [])
+        nows = []                                              # each entry's region as it is now
         for offsets, occupancy, trajectory, _ in entries:
-            if np.array_equal(occupied(origin + offsets @ R.T), occupancy):
+            nows.append(occupied(origin + offsets @ R.T))
+            if np.array_equal(nows[-1], occupancy):
                 self.motion_cache_hits += 1
                 return StepMotion(step, trajectory, self._peak_torque(step, trajectory), False)
         checker = self.checker.stance_checker(step)
         tried = set()
-        for offsets, then, trajectory, waypoints in entries:   # blocks near it changed: is it still clear?
-            if id(trajectory) in tried:
+        for (offsets, then, trajectory, waypoints), now in zip(entries, nows):   # blocks near it changed:
+            if id(trajectory) in tried:                                       # is it still clear?
                 continue
             tried.add(id(trajectory))
-            now = occupied(origin + offsets @ R.T)
             filled = origin + offsets[now & ~then] @ R.T       # only these can be in its way now
             if self._clear(checker, waypoints, near=filled):
                 self.motion_cache_hits += 1
