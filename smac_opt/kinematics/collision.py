@@ -1,4 +1,10 @@
-"""Collision model of the inchworm among blocks, with python-fcl.
+"""Collision model of the inchworm among blocks.
+
+Verdicts (`CollisionChecker.is_free` and its batch forms) run in C++ on
+Pinocchio and coal (`coal_check`); `CollisionChecker.contacts` (which part
+touches which block) and the docked foot's test run on python-fcl, with one
+box per block. Both use the same shapes and pairs, and the tests hold their
+verdicts equal.
 
 Shapes, sized from `InchwormGeometry` and grown by the clearance ``margin``
 (m; a pose is in collision when any part comes closer than ``margin`` to a
@@ -18,12 +24,11 @@ soles and carried blocks are the exceptions below):
   and on its target face is not a collision;
 * blocks: boxes of side L, one per cell with an exposed face (a part cannot
   reach a buried block without crossing an exposed one), in an FCL dynamic
-  AABB tree so only blocks near the robot reach the narrow phase;
-* the floor (z < 0): tested exactly as a half-space, without FCL.
+  AABB tree, and for verdicts the ones within the robot's reach as an octree;
+* the floor (z < 0): a half-space (tested exactly, without FCL, for contacts).
 
 Self-collision is tested for every pair of parts that are not adjacent in
-the chain (foot-A, A-B, B-C, C-D, D-foot and block-foot are adjacent), with a
-bounding-sphere prefilter before the FCL narrow phase.
+the chain (foot-A, A-B, B-C, C-D, D-foot and block-foot are adjacent).
 
 The base foot (and a block it holds) cannot move during a motion: it is
 placed and tested once per `CollisionChecker` (`CollisionChecker.stance_free`).
@@ -38,12 +43,14 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+import coal
 import fcl
 import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError
 from ..lattice import DIRECTIONS, Cell, Structure, offset
+from .coal_check import CoalStance
 from .docking import Carry, Dock, Foot, sole_frame
 from .model import BASE_ANKLE, BASE_SOLE, J2, J3, J4, TIP_SOLE, Chain, chain_frames, as_configurations, as_foot
 
@@ -120,6 +127,20 @@ class CollisionWorld:
     def cells(self) -> tuple[Cell, ...]:
         """The blocks with an exposed face, sorted."""
         return tuple(sorted(self._object_at))
+
+    def surface_in(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The cells (K, 3) with an exposed face in the box ``lo`` .. ``hi`` (inclusive), in order."""
+        lo, hi = np.asarray(lo, dtype=np.int64), np.asarray(hi, dtype=np.int64)
+        a, b = lo - 1 - self._origin, hi + 2 - self._origin       # the box grown by one, in the grid
+        ga, gb = np.maximum(a, 0), np.minimum(b, self._grid.shape)
+        if self._grid.size == 0 or np.any(gb <= ga):
+            return np.zeros((0, 3), dtype=np.int64)
+        box = np.zeros(tuple(b - a), dtype=bool)
+        box[tuple(slice(int(i), int(j)) for i, j in zip(ga - a, gb - a))] = \
+            self._grid[tuple(slice(int(i), int(j)) for i, j in zip(ga, gb))]
+        buried = (box[2:, 1:-1, 1:-1] & box[:-2, 1:-1, 1:-1] & box[1:-1, 2:, 1:-1] & box[1:-1, :-2, 1:-1]
+                  & box[1:-1, 1:-1, 2:] & box[1:-1, 1:-1, :-2])
+        return np.argwhere(box[1:-1, 1:-1, 1:-1] & ~buried) + lo
 
     def cell_of(self, geometry) -> Cell | None:
         """The cell of a block's FCL geometry (as found in a contact), or None."""
@@ -303,8 +324,6 @@ class CollisionChecker:
                                  carried_block_gap=carried_block_gap)
         self._frame_idx = np.array([p.frame for p in self.parts])
         self._local_c = np.array([p.centre for p in self.parts])
-        self._part_frames = [(p.frame, p.centre) for p in self.parts]
-        self._Rb, self._tb = self._base[:3, :3].copy(), self._base[:3, 3].copy()
         self._kind = np.array([p.kind for p in self.parts])
         self._size = np.array([p.size for p in self.parts])
         capsule, cylinder = self._kind == _CAPSULE, self._kind == _CYLINDER
@@ -313,23 +332,20 @@ class CollisionChecker:
         self._round = np.where(capsule, self._size[:, 0], 0.0)                    # + rim * sin + round end
         self._boxes = np.flatnonzero(self._kind == _BOX)
         self._objects = [fcl.CollisionObject(_fcl_shape(p), fcl.Transform()) for p in self.parts]
-        self._moving = [i for i, p in enumerate(self.parts) if not p.static]
         self._req = fcl.CollisionRequest()
         n, adjacent = len(self.parts), _adjacent_pairs(self.parts)
-        pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in adjacent
-                 and not (self.parts[i].static and self.parts[j].static)] if self_collision else []
-        self._pairs = pairs
-        self._pairs_i = np.array([i for i, _ in pairs], dtype=int)
-        self._pairs_j = np.array([j for _, j in pairs], dtype=int)
-        bounds = self._bounds = np.array([p.bound for p in self.parts])
-        self._pair_reach2 = (bounds[self._pairs_i] + bounds[self._pairs_j]) ** 2
-        self._robot = fcl.DynamicAABBTreeCollisionManager()
-        self._robot.registerObjects([self._objects[i] for i in self._moving])
-        self._robot.setup()
-        # the floor matters only if the robot can reach below z = 0 from this base
+        self._pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in adjacent
+                       and not (self.parts[i].static and self.parts[j].static)] if self_collision else []
+        self._bounds = np.array([p.bound for p in self.parts])
+        # every part stays within `reach` of the base sole: the floor matters only if that reaches
+        # below z = 0, and the blocks only in the cells that reach touches
         reach = (np.hypot(self._chain.a, self._chain.offset) + self._chain.b + self._chain.c
-                 + np.hypot(self._chain.d, self._chain.offset) + geometry.block_side + bounds.max())
+                 + np.hypot(self._chain.d, self._chain.offset) + geometry.block_side + self._bounds.max())
         self._floor_near = world.floor and self._base[2, 3] - reach < 0
+        sole, L = self._base[:3, 3], geometry.block_side
+        self._region = (np.floor((sole - reach) / L).astype(np.int64), np.floor((sole + reach) / L).astype(np.int64))
+        self._fast: CoalStance | None = None    # built at the first verdict
+        self._fast_version = None
         # static parts (base foot, a block it holds) are placed once, and tested again only when
         # the world changes
         R, c = self._place(chain_frames(self._chain, np.zeros((1, 5)))[0])
@@ -364,19 +380,17 @@ class CollisionChecker:
         if arr.shape != (5,):
             raise InvalidInputError(f"is_free takes one configuration of 5 angles, got shape {arr.shape}; "
                                     "use is_free_many for several")
-        vals = arr.tolist()
-        if not all(map(math.isfinite, vals)):
+        if not np.isfinite(arr).all():
             raise InvalidInputError("configurations must be finite")
-        R, c = self._place_one(vals if self._chain.base_foot is Foot.ONE else vals[::-1])
-        return self._free_placed(R, c)
+        return self._coal().free(arr if self._chain.base_foot is Foot.ONE else arr[::-1].copy())
 
     def is_free_many(self, Q) -> np.ndarray:
-        """`is_free` for each row of ``Q`` (N, 5); forward kinematics is done for all rows at once."""
-        n, placed = self._placed_rows(Q, "is_free_many")
-        if placed is None:
-            return np.zeros(n, dtype=bool)
-        R, c = placed
-        return np.array([self._free_placed(R[k], c[k]) for k in range(n)], dtype=bool)
+        """`is_free` for each row of ``Q`` (N, 5)."""
+        qc = self._rows(Q, "is_free_many")
+        if not self._static_ok:
+            return np.zeros(len(qc), dtype=bool)
+        fast = self._coal()
+        return np.array([fast.free(q) for q in qc], dtype=bool)
 
     def all_free(self, Q, stride: int = 8, *, near: np.ndarray | None = None) -> bool:
         """Every row of ``Q`` (N, 5) `is_free`: as ``is_free_many(Q).all()``, but every ``stride``-th
@@ -389,33 +403,33 @@ class CollisionChecker:
         exposed was touched by no row before (it was walled in by blocks no row touched)."""
         if not (isinstance(stride, int) and stride >= 1):
             raise InvalidInputError(f"all_free takes a stride of 1 or more rows, got {stride!r}")
-        n, placed = self._placed_rows(Q, "all_free")
-        if placed is None:
-            return n == 0
-        R, c = placed
-        rows = np.arange(n)
-        if near is not None:
+        qc = self._rows(Q, "all_free")
+        if not self._static_ok:
+            return len(qc) == 0
+        rows = np.arange(len(qc))
+        if near is not None and len(qc):
+            _, c = self._place(chain_frames(self._chain, qc))
             centres = (np.asarray(near, dtype=float).reshape(-1, 3) + 0.5) * self.world.block_side
             reach = self._bounds + self.world.block_side * math.sqrt(3) / 2    # part sphere + block's
             gap = c[:, :, None, :] - centres[None, None]
             rows = np.flatnonzero(((gap * gap).sum(axis=-1) < reach[None, :, None] ** 2).any(axis=(1, 2)))
         order = np.concatenate([rows[::stride], rows[np.arange(len(rows)) % stride != 0]])
-        return all(self._free_placed(R[k], c[k]) for k in order.tolist())
+        fast = self._coal()
+        return all(fast.free(qc[k]) for k in order.tolist())
 
-    def _placed_rows(self, Q, what: str) -> tuple[int, tuple[np.ndarray, np.ndarray] | None]:
-        """The number of rows of ``Q`` (N, 5) and their parts' world rotations and centres (one
-        forward kinematics for all), None when the docked foot already collides."""
+    def _rows(self, Q, what: str) -> np.ndarray:
+        """``Q`` (N, 5) in chain order, contiguous rows."""
         qc = self._chain.to_chain(as_configurations(Q))
         if qc.ndim != 2:
             raise InvalidInputError(f"{what} takes an (N, 5) array, got shape {qc.shape}")
-        return len(qc), (self._place(chain_frames(self._chain, qc)) if self._static_ok else None)
+        return np.ascontiguousarray(qc)
 
     def contacts(self, q) -> tuple[Contact, ...]:
         """Every colliding pair at ``q`` (slow; for diagnostics and tests)."""
         qc = self._chain.to_chain(as_configurations(q))
         if qc.shape != (5,):
             raise InvalidInputError(f"contacts takes one configuration, got shape {qc.shape}")
-        R, c = self._place_one(qc.tolist())
+        R, c = self._place(chain_frames(self._chain, qc[None])[0])
         for i in range(len(self.parts)):
             self._set(i, R[i], c[i])
         out: list[Contact] = []
@@ -448,41 +462,6 @@ class CollisionChecker:
         c = np.einsum("...pij,pj->...pi", R, self._local_c) + F[..., :3, 3]
         return R, c
 
-    def _place_one(self, qc: list[float]) -> tuple[np.ndarray, np.ndarray]:
-        """`_place` for one chain-ordered configuration, in scalar arithmetic (several times faster here)."""
-        ch = self._chain
-        q1, q2, q3, q4, q5 = qc
-        c1, s1 = math.cos(q1), math.sin(q1)
-        cb, sb = math.cos(q2), math.sin(q2)
-        cc, sc = math.cos(q2 + q3), math.sin(q2 + q3)
-        cd, sd = math.cos(q2 + q3 + q4), math.sin(q2 + q3 + q4)
-        c5, s5 = math.cos(q5), math.sin(q5)
-        # columns x, y, z and origin of each chain frame, in the base sole frame (see model.chain_frames)
-        u, y, n, o = (c1, s1, 0.0), (-s1, c1, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
-        xb, zb = (cb * c1, cb * s1, -sb), (sb * c1, sb * s1, cb)
-        xc, zc = (cc * c1, cc * s1, -sc), (sc * c1, sc * s1, cc)
-        xd, zd = (cd * c1, cd * s1, -sd), (sd * c1, sd * s1, cd)
-        j2 = (ch.offset * c1, ch.offset * s1, ch.a)
-        j3 = (j2[0] + ch.b * zb[0], j2[1] + ch.b * zb[1], j2[2] + ch.b * zb[2])
-        j4 = (j3[0] + ch.c * zc[0], j3[1] + ch.c * zc[1], j3[2] + ch.c * zc[2])
-        e, f = ch.offset, ch.d
-        tip = (j4[0] - e * xd[0] + f * zd[0], j4[1] - e * xd[1] + f * zd[1], j4[2] - e * xd[2] + f * zd[2])
-        xs = (c5 * xd[0] + s5 * y[0], c5 * xd[1] + s5 * y[1], c5 * xd[2])      # tip ankle y axis is -y
-        ys = (s5 * xd[0] - c5 * y[0], s5 * xd[1] - c5 * y[1], s5 * xd[2])
-        zs = (-zd[0], -zd[1], -zd[2])
-        frames = ((( 1.0, 0.0, 0.0), (0.0, 1.0, 0.0), n, o), (u, y, n, o), (xb, y, zb, j2), (xc, y, zc, j3),
-                  (xd, y, zd, j4), None, (xs, ys, zs, tip))
-        rot: list[float] = []
-        cen: list[float] = []
-        for k, (lx, ly, lz) in self._part_frames:
-            x, yy, z, org = frames[k]
-            rot += (x[0], yy[0], z[0], x[1], yy[1], z[1], x[2], yy[2], z[2])
-            cen += (org[0] + lx * x[0] + ly * yy[0] + lz * z[0], org[1] + lx * x[1] + ly * yy[1] + lz * z[1],
-                    org[2] + lx * x[2] + ly * yy[2] + lz * z[2])
-        P = len(self._part_frames)
-        return (self._Rb @ np.array(rot).reshape(P, 3, 3),
-                np.array(cen).reshape(P, 3) @ self._Rb.T + self._tb)
-
     def _floor_depth(self, R: np.ndarray, c: np.ndarray) -> np.ndarray:
         """Height (m) of each part's lowest point above the floor plane z = 0 (negative: collision)."""
         rz = R[:, 2, :]                                             # world z of each local axis
@@ -502,26 +481,16 @@ class CollisionChecker:
         self.world.manager.collide(obj, cdata, _first_hit)
         return cdata.result.is_collision
 
-    def _free_placed(self, R: np.ndarray, c: np.ndarray) -> bool:
-        # a part whose bounding sphere stays above the floor cannot touch it: the exact depth only
-        # for the others (most poses have none, and the depth is the costlier test)
-        if self._floor_near and bool((c[:, 2] < self._bounds).any()) and bool((self._floor_depth(R, c) < 0).any()):
-            return False
-        for i in self._moving:
-            self._set(i, R[i], c[i])
-        self._robot.update()
-        if len(self.world):
-            cdata = fcl.CollisionData(self._req, fcl.CollisionResult())
-            self.world.manager.collide(self._robot, cdata, _first_hit)
-            if cdata.result.is_collision:
-                return False
-        if self._pairs_i.size:
-            gap = c[self._pairs_i] - c[self._pairs_j]
-            objects, req = self._objects, self._req
-            for k in np.flatnonzero((gap * gap).sum(axis=1) < self._pair_reach2).tolist():
-                if fcl.collide(objects[self._pairs[k][0]], objects[self._pairs[k][1]], req, fcl.CollisionResult()):
-                    return False
-        return True
+    def _coal(self) -> CoalStance:
+        """The C++ test of this stance, against the blocks near it as the world stands now."""
+        if self._fast is None:
+            self._fast = CoalStance(self.geometry, self._base, self._chain.base_foot, self.stance.carrying,
+                                    self.parts, [_coal_shape(p) for p in self.parts], self._pairs,
+                                    floor=self._floor_near)
+        if self._fast_version != self.world.version:
+            self._fast.set_blocks(self.world.surface_in(*self._region))
+            self._fast_version = self.world.version
+        return self._fast
 
 
 def _first_hit(o1, o2, cdata) -> bool:
@@ -531,6 +500,15 @@ def _first_hit(o1, o2, cdata) -> bool:
     fcl.collide(o1, o2, cdata.request, cdata.result)
     cdata.done = cdata.result.is_collision
     return cdata.done
+
+
+def _coal_shape(part: PartShape):
+    s0, s1 = part.size
+    if part.kind == _CAPSULE:
+        return coal.Capsule(s0, s1)
+    if part.kind == _CYLINDER:
+        return coal.Cylinder(s0, s1)
+    return coal.Box(s0, s0, s0)
 
 
 def _fcl_shape(part: PartShape):
