@@ -279,3 +279,26 @@ def test_the_plan_reports_the_pulls_its_robots_make(run):
     made = [(t.cell, tuple(c - a for c, a in zip(t.cell, t.attach.cell)))
             for t in plan.scaffold.tasks if t.purpose == "remove"]
     assert pulls == made
+
+
+def test_the_smac_authors_tower_builds_with_four_robots(blueprint_dir):
+    """The SMAC authors' tower (117 blocks, 9 high): its centre pillar holds to nothing that
+    reaches the floor, so one prop joins it for good, and no robot carries a block above layer
+    3, so stairs go up with it. Four robots build it, take every stair block out again, and the
+    log replays clean to the blueprint plus its prop (about 80 s; thor, 443 blocks, takes 4 min
+    and is measured by hand: `smac simulate thor.npy --up-axis 1 --robots 4 --props --stairs`)."""
+    from conftest import blueprint_entries
+    from smac_opt.formats import load_structure
+    from smac_opt.navigation.worksite import carry_climb
+
+    entry = next(e for e in blueprint_entries() if e["name"] == "tower")
+    tower = load_structure(blueprint_dir / entry["file"], up_axis=entry["up_axis"])
+    scaffold = plan_scaffold(tower, props=True, stairs=carry_climb(), name="tower")
+    assert len(scaffold.props) == 1 and len(scaffold.cells) - len(scaffold.props) == 18
+    result = simulate(plan_construction(tower, 4, scaffold=scaffold, name="tower"))
+    assert result.success, result.failure
+    assert result.blocks_placed == result.blocks_required == len(tower) + 1
+    assert result.scaffold_placed == result.scaffold_removed == 18
+    assert final_cells(list(result.events)) == set(tower.cells) | set(scaffold.props)
+    report = replay(result.events)
+    assert report.ok, report.violations
