@@ -6,17 +6,20 @@ parts and tests every pair, with no Python in between (COOKBOOK §4.1):
 
 * the parts are `collision.robot_parts`, the same shapes as the FCL model,
   each on the Pinocchio joint of its chain frame (`pinocchio_model`; the
-  base foot and a block it holds on the universe);
+  base foot and a block it holds on the universe). This robot is docked at
+  the origin and shared by every stance (`CoalRobot`), so a stance costs
+  only its octree;
 * the blocks near the stance are one coal ``OcTree`` of voxels of side L
   (the lattice itself: a voxel is a cell), built from the cells with an
   exposed face, as the FCL world is, and rebuilt only when those cells
-  change;
+  change (`CoalStance`); it is placed in the base sole's frame;
 * the floor is a half-space z <= 0, present only when the robot can reach it;
 * the pairs are the FCL model's: every moving part against the blocks and
   the floor, and the non-adjacent parts against each other.
 
 Measured on pyramid-316 (2-core machine, 20,000 random poses): 14 µs a
-verdict against 38 µs for the FCL model in Python, the same verdicts. The FCL
+verdict against 38 µs for the FCL model in Python, the same verdicts; the
+pyramid-316 x 4 build with OMPL timing gives the same event log. The FCL
 model stays as `CollisionChecker.contacts` (which part touches which block),
 and the tests check the two against each other.
 """
@@ -27,77 +30,97 @@ import numpy as np
 
 from ..design.geometry import InchwormGeometry
 from .docking import Carry, Foot
-from .model import BASE_ANKLE, J2, J3, J4, TIP_SOLE
+from .model import BASE_ANKLE, J2, J3, J4, TIP_SOLE, rigid_inverse
 from .pinocchio_model import build_pinocchio_model
 
 _JOINT_OF_FRAME = {BASE_ANKLE: 1, J2: 2, J3: 3, J4: 4, TIP_SOLE: 5}
 """The Pinocchio joint (chain order) that carries each chain frame a moving part is placed in."""
 
 
-class CoalStance:
-    """The parts of one stance and the blocks near it, as a Pinocchio `GeometryModel` over coal.
+class CoalRobot:
+    """One robot in its base sole frame, shared by every stance with the same parts and pairs.
 
-    ``parts``: `collision.PartShape` in chain order and ``shapes`` their coal shapes; ``pairs``:
-    the (i, j) part pairs to test against each other; ``base`` (4x4, m): the base sole's world pose; ``floor``: test the
-    half-space z <= 0 too. `free` takes chain-ordered configurations (rad).
+    A Pinocchio model docked at the origin, with the parts (`collision.PartShape` in chain order,
+    ``shapes`` their coal shapes) on their joints, the (i, j) ``pairs`` of parts to test against
+    each other, and a slot for the blocks (and the floor, with ``floor``) that each `CoalStance`
+    fills with its own octree, placed in the base sole frame, when it asks for a verdict.
     """
 
-    def __init__(self, geometry: InchwormGeometry, base: np.ndarray, base_foot: Foot, carrying: Carry,
-                 parts, shapes, pairs, *, floor: bool):
+    def __init__(self, geometry: InchwormGeometry, base_foot: Foot, carrying: Carry, parts, shapes, pairs, *,
+                 floor: bool):
         import coal
         import pinocchio as pin
 
-        self._pin, self._coal = pin, coal
-        self.block_side = geometry.block_side
-        robot = build_pinocchio_model(geometry, base_pose=base, base_foot=base_foot, carrying=carrying)
+        self._pin = pin
+        robot = build_pinocchio_model(geometry, base_foot=base_foot, carrying=carrying)
         self._model, self._data = robot.model, robot.model.createData()
-        gm = pin.GeometryModel()
-        base_se3 = pin.SE3(base)
+        gm = self._gm = pin.GeometryModel()
         for p, shape in zip(parts, shapes):
             local = pin.SE3(np.eye(3), np.asarray(p.centre, dtype=float))
-            joint, placement = (0, base_se3 * local) if p.static else (_JOINT_OF_FRAME[p.frame], local)
-            gm.addGeometryObject(pin.GeometryObject(p.name, joint, placement, shape))
-        self._cells = np.zeros((0, 3), dtype=np.int64)
-        self._blocks = gm.addGeometryObject(pin.GeometryObject("blocks", 0, pin.SE3.Identity(), self._octree()))
-        others = [self._blocks]
+            gm.addGeometryObject(pin.GeometryObject(p.name, 0 if p.static else _JOINT_OF_FRAME[p.frame], local, shape))
+        self._world = [gm.addGeometryObject(pin.GeometryObject(
+            "blocks", 0, pin.SE3.Identity(), coal.makeOctree(np.zeros((0, 3)), geometry.block_side)))]
         if floor:
-            others.append(gm.addGeometryObject(pin.GeometryObject(
+            self._world.append(gm.addGeometryObject(pin.GeometryObject(
                 "floor", 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0))))
         for i, j in pairs:
             gm.addCollisionPair(pin.CollisionPair(i, j))
         for i, p in enumerate(parts):
             if not p.static:
-                for k in others:
+                for k in self._world:
                     gm.addCollisionPair(pin.CollisionPair(i, k))
-        self._gm = gm
-        self._gd = self._data_of(gm)
+        self._gd = pin.GeometryData(gm)
+        # Pinocchio's requests compute no contacts, and then coal's octree test is wrong: on a
+        # pyramid-316 build it called 13 poses free with a link or foot 0.2 to 35 mm deep in a
+        # block (coal on that block alone, FCL, and the same octree with contacts all find the
+        # collision). With contacts it disagreed with FCL on 3 poses of that build, each within
+        # a micrometre of touching.
+        for request in self._gd.collisionRequests:
+            request.enable_contact = True
+        self._owner: CoalStance | None = None
+
+    def free(self, stance: CoalStance, qc) -> bool:
+        """True when no pair touches at the chain-ordered configuration ``qc`` (5,), with the blocks of
+        ``stance`` (Pinocchio's collision functors read each object's current shape and placement)."""
+        if self._owner is not stance:
+            objects = self._gm.geometryObjects
+            objects[self._world[0]].geometry = stance.octree
+            for k in self._world:
+                objects[k].placement = stance.world_in_base
+            self._owner = stance
+        return not self._pin.computeCollisions(self._model, self._data, self._gm, self._gd, qc, True)
+
+    def forget(self, stance: CoalStance) -> None:
+        """``stance``'s blocks changed: fill the slot again at its next verdict."""
+        if self._owner is stance:
+            self._owner = None
+
+
+class CoalStance:
+    """One stance: the base sole's world pose ``base`` (4x4, m) and the blocks at ``cells`` (K, 3)
+    near it as an octree, tested with the shared ``robot``. `free` takes chain-ordered
+    configurations (rad)."""
+
+    def __init__(self, robot: CoalRobot, base: np.ndarray, cells: np.ndarray, block_side: float):
+        import coal
+        import pinocchio as pin
+
+        self.robot, self.block_side, self._coal = robot, block_side, coal
+        self.world_in_base = pin.SE3(rigid_inverse(base))
+        self._cells = cells
+        self.octree = self._octree()
 
     def set_blocks(self, cells: np.ndarray) -> None:
-        """Test against the blocks at ``cells`` (K, 3) from now on; nothing is rebuilt if they are the same."""
-        if np.array_equal(cells, self._cells):
-            return
-        self._cells = cells
-        self._gm.geometryObjects[self._blocks].geometry = self._octree()
-        self._gd = self._data_of(self._gm)
+        """Test against the blocks at ``cells`` (K, 3) from now on."""
+        if not np.array_equal(cells, self._cells):
+            self._cells = cells
+            self.octree = self._octree()
+            self.robot.forget(self)
 
     def free(self, qc) -> bool:
         """True when no tested pair touches at the chain-ordered configuration ``qc`` (5,)."""
-        return not self._pin.computeCollisions(self._model, self._data, self._gm, self._gd, qc, True)
-
-    def _data_of(self, gm):
-        """Fresh `GeometryData` whose queries compute contacts.
-
-        Pinocchio's requests do not (``enable_contact`` False), and then coal's octree test
-        is wrong: on a pyramid-316 build it called 13 poses free with a link or foot 0.2 to
-        35 mm deep in a block (coal on that block alone, FCL, and the same octree with
-        contacts all find the collision). With contacts, it disagreed with FCL on 3 poses
-        of that build, each within a micrometre of touching."""
-        gd = self._pin.GeometryData(gm)
-        for request in gd.collisionRequests:
-            request.enable_contact = True
-        return gd
+        return self.robot.free(self, qc)
 
     def _octree(self):
         centres = (self._cells.astype(float) + 0.5) * self.block_side
         return self._coal.makeOctree(centres.reshape(-1, 3), self.block_side)
-

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -50,7 +51,7 @@ import numpy as np
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError
 from ..lattice import DIRECTIONS, Cell, Structure, offset
-from .coal_check import CoalStance
+from .coal_check import CoalRobot, CoalStance
 from .docking import Carry, Dock, Foot, sole_frame
 from .model import BASE_ANKLE, BASE_SOLE, J2, J3, J4, TIP_SOLE, Chain, chain_frames, as_configurations, as_foot
 
@@ -62,6 +63,12 @@ CONTACT_TOL = 1e-5
 """m: a sole may sink this far into a face before it counts as a collision."""
 CARRIED_BLOCK_GAP = 5e-4
 """m: a carried block's collision box is this much smaller than L/2 on each side."""
+
+_CHANGES_KEPT = 64
+"""Versions of a `CollisionWorld` whose changed cells are kept (`CollisionWorld.changed_since`)."""
+
+_COAL_ROBOTS: dict[tuple, CoalRobot] = {}
+"""The C++ robot models, one per geometry, base foot, carried block, parts, pairs and floor."""
 
 FLOOR = "floor"
 """The ``other`` of a `Contact` with the floor."""
@@ -109,6 +116,7 @@ class CollisionWorld:
         self.floor = bool(floor)
         self.version = 0
         self._edits = 0    # objects registered or unregistered since the tree was last rebalanced
+        self._changes: deque[np.ndarray] = deque(maxlen=_CHANGES_KEPT)   # cells changed by each version
         self._object_at: dict[Cell, tuple[fcl.CollisionObject, fcl.Box]] = {}
         self._cell_of: dict[int, Cell] = {}
         self._grid, self._origin = _occupancy(blocks)
@@ -172,6 +180,17 @@ class CollisionWorld:
             self.manager.update()
             self._edits = 0
         self.version += 1
+        self._changes.append(np.array(changed, dtype=np.int64))
+
+    def changed_since(self, version: int) -> np.ndarray | None:
+        """The cells (K, 3) that gained or lost a block after ``version``, oldest change first; None
+        when that is too long ago to say (more than `_CHANGES_KEPT` versions)."""
+        back = self.version - version
+        if not 0 <= back <= len(self._changes):
+            return None
+        if back == 0:
+            return np.zeros((0, 3), dtype=np.int64)
+        return np.concatenate([self._changes[-k] for k in range(back, 0, -1)])
 
     def _new_object(self, cell: Cell) -> fcl.CollisionObject:
         box = fcl.Box(self.block_side, self.block_side, self.block_side)
@@ -483,13 +502,21 @@ class CollisionChecker:
 
     def _coal(self) -> CoalStance:
         """The C++ test of this stance, against the blocks near it as the world stands now."""
+        lo, hi = self._region
         if self._fast is None:
-            self._fast = CoalStance(self.geometry, self._base, self._chain.base_foot, self.stance.carrying,
-                                    self.parts, [_coal_shape(p) for p in self.parts], self._pairs,
-                                    floor=self._floor_near)
-        if self._fast_version != self.world.version:
-            self._fast.set_blocks(self.world.surface_in(*self._region))
-            self._fast_version = self.world.version
+            key = (self.geometry, self._chain.base_foot, self.stance.carrying, self.parts, tuple(self._pairs),
+                   self._floor_near)
+            robot = _COAL_ROBOTS.get(key)
+            if robot is None:
+                robot = _COAL_ROBOTS[key] = CoalRobot(*key[:3], self.parts, [_coal_shape(p) for p in self.parts],
+                                                      self._pairs, floor=self._floor_near)
+            self._fast = CoalStance(robot, self._base, self.world.surface_in(lo, hi), self.geometry.block_side)
+        elif self._fast_version != self.world.version:
+            changed = self.world.changed_since(self._fast_version)
+            # a change in the region grown by one cell may change which of its cells are exposed
+            if changed is None or np.all((changed >= lo - 1) & (changed <= hi + 1), axis=1).any():
+                self._fast.set_blocks(self.world.surface_in(lo, hi))
+        self._fast_version = self.world.version
         return self._fast
 
 

@@ -91,3 +91,32 @@ def test_a_pose_coal_once_called_free_is_a_collision(paper):
     assert [checker.is_free(q) for q in poses] == [False] * 5
     assert all(checker.contacts(q) for q in poses)
     assert ("C", (6, 2, 1)) in {(c.part, c.other) for c in checker.contacts(poses[-1])}
+
+
+def test_a_change_out_of_reach_keeps_the_octree_and_one_in_reach_rebuilds_it(paper):
+    world = CollisionWorld(PLATE, paper.block_side)
+    checker = CollisionChecker(paper, world, Stance(Dock(Face((2, 2, 0), Direction.PZ))))
+    checker.is_free(np.zeros(5))
+    held = checker._fast._cells
+    world.sync(PLATE + [(60, 0, 0)])                       # far away
+    world.sync(PLATE + [(60, 0, 0), (61, 0, 0)])
+    assert np.array_equal(world.changed_since(world.version - 2), [[60, 0, 0], [61, 0, 0]])
+    checker.is_free(np.zeros(5))
+    assert checker._fast._cells is held
+    world.sync(PLATE + [(3, 3, 1)])                        # within reach, and the far blocks gone
+    checker.is_free(np.zeros(5))
+    assert (3, 3, 1) in {tuple(c) for c in checker._fast._cells.tolist()}
+
+
+def test_verdicts_follow_the_world_after_more_changes_than_are_kept(paper):
+    """More versions than `collision._CHANGES_KEPT` between two verdicts: the blocks are read again."""
+    from smac_opt.kinematics.collision import _CHANGES_KEPT
+
+    world = CollisionWorld(PLATE, paper.block_side)
+    checker = CollisionChecker(paper, world, Stance(Dock(Face((2, 2, 0), Direction.PZ))))
+    Q = np.random.default_rng(3).uniform(*np.asarray(paper.joint_limits).T, size=(150, 5))
+    checker.is_free_many(Q)
+    for k in range(_CHANGES_KEPT + 5):
+        world.sync(PLATE + [(3, 2, 1)] + [(70 + k, 0, 0)])
+    assert world.changed_since(0) is None
+    assert np.array_equal(checker.is_free_many(Q), [fcl_free(checker, q) for q in Q])
