@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -67,8 +68,8 @@ CARRIED_BLOCK_GAP = 5e-4
 _CHANGES_KEPT = 64
 """Versions of a `CollisionWorld` whose changed cells are kept (`CollisionWorld.changed_since`)."""
 
-_COAL_ROBOTS: dict[tuple, CoalRobot] = {}
-"""The C++ robot models, one per geometry, base foot, carried block, parts, pairs and floor."""
+_THREAD = threading.local()
+"""Each thread's C++ robot models (`_coal_robots`)."""
 
 FLOOR = "floor"
 """The ``other`` of a `Contact` with the floor."""
@@ -146,9 +147,7 @@ class CollisionWorld:
         box = np.zeros(tuple(b - a), dtype=bool)
         box[tuple(slice(int(i), int(j)) for i, j in zip(ga - a, gb - a))] = \
             self._grid[tuple(slice(int(i), int(j)) for i, j in zip(ga, gb))]
-        buried = (box[2:, 1:-1, 1:-1] & box[:-2, 1:-1, 1:-1] & box[1:-1, 2:, 1:-1] & box[1:-1, :-2, 1:-1]
-                  & box[1:-1, 1:-1, 2:] & box[1:-1, 1:-1, :-2])
-        return np.argwhere(box[1:-1, 1:-1, 1:-1] & ~buried) + lo
+        return np.argwhere(_exposed(box)) + lo
 
     def cell_of(self, geometry) -> Cell | None:
         """The cell of a block's FCL geometry (as found in a contact), or None."""
@@ -220,11 +219,17 @@ def _surface_cells(grid: np.ndarray, origin: np.ndarray) -> tuple[Cell, ...]:
     """Cells with at least one exposed face, sorted."""
     if grid.size == 0:
         return ()
-    p = np.pad(grid, 1)
+    idx = np.argwhere(_exposed(np.pad(grid, 1))) + origin
+    return tuple(sorted((int(x), int(y), int(z)) for x, y, z in idx))
+
+
+def _exposed(padded: np.ndarray) -> np.ndarray:
+    """Of an occupancy grid with a one-cell rim, the inner cells that hold a block with a face
+    not against another block."""
+    p = padded
     buried = (p[2:, 1:-1, 1:-1] & p[:-2, 1:-1, 1:-1] & p[1:-1, 2:, 1:-1] & p[1:-1, :-2, 1:-1]
               & p[1:-1, 1:-1, 2:] & p[1:-1, 1:-1, :-2])
-    idx = np.argwhere(grid & ~buried) + origin
-    return tuple(sorted((int(x), int(y), int(z)) for x, y, z in idx))
+    return p[1:-1, 1:-1, 1:-1] & ~buried
 
 
 def _changed_cells(grid_a: np.ndarray, origin_a: np.ndarray, grid_b: np.ndarray,
@@ -326,8 +331,9 @@ def _adjacent_pairs(parts: tuple[PartShape, ...]) -> set[tuple[int, int]]:
 class CollisionChecker:
     """Validity checks of configurations for one `Stance` in one `CollisionWorld`.
 
-    ``is_free(q)`` is the OMPL-style state validity test. Not thread-safe
-    (it moves shared FCL objects); make one checker per thread or process.
+    ``is_free(q)`` is the OMPL-style state validity test. Not thread-safe (checkers of one
+    thread share their C++ robot model and the world's FCL objects); make one checker per
+    thread or process.
     """
 
     def __init__(self, geometry: InchwormGeometry, world: CollisionWorld, stance: Stance, *,
@@ -401,7 +407,7 @@ class CollisionChecker:
                                     "use is_free_many for several")
         if not np.isfinite(arr).all():
             raise InvalidInputError("configurations must be finite")
-        return self._coal().free(arr if self._chain.base_foot is Foot.ONE else arr[::-1].copy())
+        return self._coal().free(np.ascontiguousarray(self._chain.to_chain(arr)))
 
     def is_free_many(self, Q) -> np.ndarray:
         """`is_free` for each row of ``Q`` (N, 5)."""
@@ -504,12 +510,14 @@ class CollisionChecker:
         """The C++ test of this stance, against the blocks near it as the world stands now."""
         lo, hi = self._region
         if self._fast is None:
+            robots = _coal_robots()
             key = (self.geometry, self._chain.base_foot, self.stance.carrying, self.parts, tuple(self._pairs),
                    self._floor_near)
-            robot = _COAL_ROBOTS.get(key)
+            robot = robots.get(key)
             if robot is None:
-                robot = _COAL_ROBOTS[key] = CoalRobot(*key[:3], self.parts, [_coal_shape(p) for p in self.parts],
-                                                      self._pairs, floor=self._floor_near)
+                robot = robots[key] = CoalRobot(self.geometry, self._chain.base_foot, self.stance.carrying, self.parts,
+                                                [_coal_shape(p) for p in self.parts], self._pairs,
+                                                floor=self._floor_near)
             self._fast = CoalStance(robot, self._base, self.world.surface_in(lo, hi), self.geometry.block_side)
         elif self._fast_version != self.world.version:
             changed = self.world.changed_since(self._fast_version)
@@ -527,6 +535,14 @@ def _first_hit(o1, o2, cdata) -> bool:
     fcl.collide(o1, o2, cdata.request, cdata.result)
     cdata.done = cdata.result.is_collision
     return cdata.done
+
+
+def _coal_robots() -> dict[tuple, CoalRobot]:
+    """This thread's C++ robot models, one per geometry, base foot, carried block, parts, pairs and
+    floor: the checkers of a thread share them (they swap their blocks in), so threads must not."""
+    if not hasattr(_THREAD, "robots"):
+        _THREAD.robots = {}
+    return _THREAD.robots
 
 
 def _coal_shape(part: PartShape):

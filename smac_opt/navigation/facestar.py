@@ -47,10 +47,12 @@ COSTS = ("inching", "steps")
 ENTERABLE_CHECK_AFTER = 100
 """Expansions after which Face* checks that some face can step onto the goal at all (cheap next to
 an exhaustive search, wasted on the many short searches that end sooner)."""
-FIELD_AFTER = 200
+FIELD_AFTER = 100
 """Expansions after which Face* starts over with the distance-field heuristic (`FaceIndex.distances_to`):
 far fewer expansions on long walks around or over the structure, for one reverse Dijkstra over
-the relaxed step graph (tens of ms at 10^4 blocks), which short searches never pay."""
+the relaxed step graph (about 1.6 ms at 11,324 blocks), which short searches never pay. Measured,
+200 warm queries each: p99 18-20 ms at 200 expansions, 11 ms at 100 on pyramid-11324 (17-35
+against 12 ms on pyramid-17116, 17 against 7-9 ms on pyramid-316), the same path lengths."""
 _AGAIN = object()
 """Marks a heap entry that expands a state further (`FaceStar._push`)."""
 REFUSED_KEPT = 4096

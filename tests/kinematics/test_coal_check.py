@@ -79,7 +79,7 @@ def test_only_the_blocks_within_reach_are_in_the_octree(paper):
 
 
 def test_a_pose_coal_once_called_free_is_a_collision(paper):
-    """Regression (`coal_check.CoalStance._data_of`): with Pinocchio's requests (no contacts,
+    """Regression (`coal_check.CoalRobot`, contacts on): with Pinocchio's requests (no contacts,
     each pair's GJK started from its last direction) coal's octree test called the fifth of
     these poses free, after the four before it, with link C 21 mm inside a block."""
     case = json.loads((Path(__file__).parent / "data" / "coal_octree_case.json").read_text())
@@ -120,3 +120,36 @@ def test_verdicts_follow_the_world_after_more_changes_than_are_kept(paper):
         world.sync(PLATE + [(3, 2, 1)] + [(70 + k, 0, 0)])
     assert world.changed_since(0) is None
     assert np.array_equal(checker.is_free_many(Q), [fcl_free(checker, q) for q in Q])
+
+
+def test_two_stances_sharing_one_robot_each_see_their_own_blocks(paper):
+    """Checkers of one thread share the C++ robot model and swap their octree into it: verdicts
+    taken in turn, on two worlds, are each world's own."""
+    a = CollisionChecker(paper, CollisionWorld(PLATE, paper.block_side), Stance(Dock(Face((2, 2, 0), Direction.PZ))))
+    b = CollisionChecker(paper, CollisionWorld(PLATE + [(3, 2, 1), (2, 3, 2), (1, 2, 1)], paper.block_side),
+                         Stance(Dock(Face((2, 2, 0), Direction.PZ))))
+    Q = np.random.default_rng(11).uniform(*np.asarray(paper.joint_limits).T, size=(150, 5))
+    got_a, got_b = zip(*[(a.is_free(q), b.is_free(q)) for q in Q])
+    assert a._fast.robot is b._fast.robot
+    assert list(got_a) == [fcl_free(a, q) for q in Q] and list(got_b) == [fcl_free(b, q) for q in Q]
+    assert got_a != got_b
+
+
+def test_each_thread_has_its_own_robot_model(paper):
+    """The shared C++ robot model is per thread, so checkers used in two threads do not swap
+    their blocks under each other (a checker itself is still for one thread)."""
+    import threading
+
+    def robot_of_new_checker(out: list) -> None:
+        checker = CollisionChecker(paper, CollisionWorld(PLATE, paper.block_side), Stance(Dock(Face((2, 2, 0),
+                                                                                                    Direction.PZ))))
+        checker.is_free(np.zeros(5))
+        out.append(checker._fast.robot)
+
+    here, there = [], []
+    robot_of_new_checker(here)
+    robot_of_new_checker(here)
+    worker = threading.Thread(target=robot_of_new_checker, args=(there,))
+    worker.start()
+    worker.join()
+    assert here[0] is here[1] and there[0] is not here[0]
