@@ -356,7 +356,7 @@ class CollisionChecker:
         self._rim = np.where(cylinder, self._size[:, 0], 0.0)                     # centre: half axis * |a_z|
         self._round = np.where(capsule, self._size[:, 0], 0.0)                    # + rim * sin + round end
         self._boxes = np.flatnonzero(self._kind == _BOX)
-        self._objects = [fcl.CollisionObject(_fcl_shape(p), fcl.Transform()) for p in self.parts]
+        self._objects = [fcl.CollisionObject(_shape(fcl, p), fcl.Transform()) for p in self.parts]
         self._req = fcl.CollisionRequest()
         n, adjacent = len(self.parts), _adjacent_pairs(self.parts)
         self._pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in adjacent
@@ -516,7 +516,7 @@ class CollisionChecker:
             robot = robots.get(key)
             if robot is None:
                 robot = robots[key] = CoalRobot(self.geometry, self._chain.base_foot, self.stance.carrying, self.parts,
-                                                [_coal_shape(p) for p in self.parts], self._pairs,
+                                                [_shape(coal, p) for p in self.parts], self._pairs,
                                                 floor=self._floor_near)
             self._fast = CoalStance(robot, self._base, self.world.surface_in(lo, hi), self.geometry.block_side)
         elif self._fast_version != self.world.version:
@@ -545,19 +545,11 @@ def _coal_robots() -> dict[tuple, CoalRobot]:
     return _THREAD.robots
 
 
-def _coal_shape(part: PartShape):
+def _shape(lib, part: PartShape):
+    """The shape of ``part`` in ``lib`` (`coal` or `fcl`; capsules and cylinders along z in both)."""
     s0, s1 = part.size
     if part.kind == _CAPSULE:
-        return coal.Capsule(s0, s1)
+        return lib.Capsule(s0, s1)
     if part.kind == _CYLINDER:
-        return coal.Cylinder(s0, s1)
-    return coal.Box(s0, s0, s0)
-
-
-def _fcl_shape(part: PartShape):
-    s0, s1 = part.size
-    if part.kind == _CAPSULE:
-        return fcl.Capsule(s0, s1)
-    if part.kind == _CYLINDER:
-        return fcl.Cylinder(s0, s1)
-    return fcl.Box(s0, s0, s0)
+        return lib.Cylinder(s0, s1)
+    return lib.Box(s0, s0, s0)
