@@ -63,6 +63,18 @@ class PinocchioRobot:
         tau = pin.rnea(self.model, self.data, self._chain_q(q), self._chain_q(v), self._chain_q(a))
         return self._physical(tau)
 
+    def rnea_many(self, Q, V, A) -> np.ndarray:
+        """`rnea` for each row of ``Q``, ``V``, ``A`` (N, 5): joint torques (N, 5), N*m."""
+        import pinocchio as pin
+
+        rows = [as_configurations(x) for x in (Q, V, A)]
+        if not (rows[0].ndim == 2 and rows[0].shape == rows[1].shape == rows[2].shape):
+            raise InvalidInputError(f"expected three (N, 5) arrays, got shapes {[r.shape for r in rows]}")
+        order = slice(None) if self.base_foot is Foot.ONE else slice(None, None, -1)
+        rows = [np.ascontiguousarray(r[:, order]) for r in rows]
+        tau = np.array([pin.rnea(self.model, self.data, q, v, a) for q, v, a in zip(*rows)]).reshape(-1, 5)
+        return tau[:, order].copy()
+
     def gravity_torque(self, q) -> np.ndarray:
         """Torques (N*m, J1..J5) that hold the pose ``q`` against gravity."""
         import pinocchio as pin

@@ -265,7 +265,7 @@ class Navigator:
         if len(t) < 2:
             return tuple(np.abs(robot.gravity_torque(q[0])).tolist())
         qdd = np.gradient(qd, t, axis=0)
-        tau = np.array([robot.rnea(q[i], qd[i], qdd[i]) for i in range(len(t))])
+        tau = robot.rnea_many(q, qd, qdd)
         return tuple(np.abs(tau).max(axis=0).tolist())
 
 

@@ -10,12 +10,14 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from smac_opt.design import InchwormGeometry, MassBudget
-from smac_opt.kinematics import Carry, build_pinocchio_model, forward_kinematics
+from smac_opt.errors import InvalidInputError
+from smac_opt.kinematics import Carry, Foot, build_pinocchio_model, forward_kinematics
 from smac_opt.kinematics.model import J2, J3, J4
 
 G = 9.81
@@ -83,3 +85,13 @@ def test_base_foot_two_reports_torques_in_physical_joint_order(paper):
     mirrored = np.array([0, 0, 0, np.pi / 2, 0])                # from foot TWO: J4 plays J2's role
     two = build_pinocchio_model(paper, base_foot=2).gravity_torque(mirrored)
     assert np.allclose(two, one[::-1], atol=1e-12) and abs(two[3]) > 0.5
+
+
+@pytest.mark.parametrize("foot", [Foot.ONE, Foot.TWO])
+def test_rnea_many_is_rnea_row_by_row(paper, foot):
+    robot = build_pinocchio_model(paper, base_foot=foot, carrying=Carry.TIP)
+    rng = np.random.default_rng(5)
+    Q, V, A = (rng.uniform(-1.5, 1.5, size=(7, 5)) for _ in range(3))
+    assert np.allclose(robot.rnea_many(Q, V, A), [robot.rnea(q, v, a) for q, v, a in zip(Q, V, A)], atol=1e-12)
+    with pytest.raises(InvalidInputError):
+        robot.rnea_many(Q[0], V[0], A[0])
