@@ -26,6 +26,9 @@ and the tests check the two against each other.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
+
 import numpy as np
 
 from ..design.geometry import InchwormGeometry
@@ -84,7 +87,7 @@ class CoalRobot:
         ``stance`` (Pinocchio's collision functors read each object's current shape and placement)."""
         if self._owner is not stance:
             objects = self._gm.geometryObjects
-            objects[self._world[0]].geometry = stance.octree
+            objects[self._world[0]].geometry = stance.octree()
             for k in self._world:
                 objects[k].placement = stance.world_in_base
             self._owner = stance
@@ -94,6 +97,15 @@ class CoalRobot:
         """``stance``'s blocks changed: fill the slot again at its next verdict."""
         if self._owner is stance:
             self._owner = None
+
+
+OCTREES_KEPT = 2048
+"""Octrees kept built in each thread, the most recently used (about 60 kB each for 400 cells). A
+stance whose octree was dropped builds it again, about 50 µs, at its next verdict. Measured on
+pyramid-3176 x 8: peak memory 1.45 GiB keeping every octree, 1.29 GiB keeping 1,024, which cost
+3.7 s more of simulation (36 s)."""
+
+_THREAD = threading.local()
 
 
 class CoalStance:
@@ -107,20 +119,31 @@ class CoalStance:
 
         self.robot, self.block_side, self._coal = robot, block_side, coal
         self.world_in_base = pin.SE3(rigid_inverse(base))
-        self._cells = cells
-        self.octree = self._octree()
+        self._cells = np.asarray(cells, dtype=np.int32)
+        self._octree = None
 
     def set_blocks(self, cells: np.ndarray) -> None:
         """Test against the blocks at ``cells`` (K, 3) from now on."""
         if not np.array_equal(cells, self._cells):
-            self._cells = cells
-            self.octree = self._octree()
-            self.robot.forget(self)
+            self._cells = np.asarray(cells, dtype=np.int32)
+            self._drop()
 
     def free(self, qc) -> bool:
         """True when no tested pair touches at the chain-ordered configuration ``qc`` (5,)."""
         return self.robot.free(self, qc)
 
-    def _octree(self):
-        centres = (self._cells.astype(float) + 0.5) * self.block_side
-        return self._coal.makeOctree(centres.reshape(-1, 3), self.block_side)
+    def octree(self):
+        """The blocks as a coal ``OcTree``, built now if it was not kept (`OCTREES_KEPT`)."""
+        if self._octree is None:
+            centres = (self._cells.astype(float) + 0.5) * self.block_side
+            self._octree = self._coal.makeOctree(centres.reshape(-1, 3), self.block_side)
+        kept = _THREAD.__dict__.setdefault("octrees", OrderedDict())
+        kept[self] = None
+        kept.move_to_end(self)
+        while len(kept) > OCTREES_KEPT:
+            kept.popitem(last=False)[0]._drop()
+        return self._octree
+
+    def _drop(self) -> None:
+        self._octree = None
+        self.robot.forget(self)

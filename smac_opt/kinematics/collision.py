@@ -540,9 +540,7 @@ def _first_hit(o1, o2, cdata) -> bool:
 def _coal_robots() -> dict[tuple, CoalRobot]:
     """This thread's C++ robot models, one per geometry, base foot, carried block, parts, pairs and
     floor: the checkers of a thread share them (they swap their blocks in), so threads must not."""
-    if not hasattr(_THREAD, "robots"):
-        _THREAD.robots = {}
-    return _THREAD.robots
+    return _THREAD.__dict__.setdefault("robots", {})
 
 
 def _shape(lib, part: PartShape):

@@ -153,3 +153,19 @@ def test_each_thread_has_its_own_robot_model(paper):
     worker.start()
     worker.join()
     assert here[0] is here[1] and there[0] is not here[0]
+
+
+def test_octrees_dropped_for_memory_are_built_again(paper, monkeypatch):
+    """Only `coal_check.OCTREES_KEPT` octrees stay built; a stance whose octree was dropped builds it
+    again at its next verdict, and every verdict still matches FCL."""
+    from smac_opt.kinematics import coal_check
+
+    monkeypatch.setattr(coal_check, "OCTREES_KEPT", 2)
+    checkers = [CollisionChecker(paper, CollisionWorld(PLATE + extra, paper.block_side),
+                                 Stance(Dock(Face((2, 2, 0), Direction.PZ))))
+                for extra in ([], [(3, 2, 1)], [(2, 3, 2), (1, 2, 1)], [(3, 3, 1), (1, 1, 2)])]
+    Q = np.random.default_rng(13).uniform(*np.asarray(paper.joint_limits).T, size=(40, 5))
+    for q in Q:
+        for checker in checkers:
+            assert checker.is_free(q) == fcl_free(checker, q)
+        assert sum(checker._fast._octree is not None for checker in checkers) <= 2
