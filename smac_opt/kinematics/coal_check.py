@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
+from collections.abc import Callable
 
 import numpy as np
 
@@ -109,24 +110,22 @@ _THREAD = threading.local()
 
 
 class CoalStance:
-    """One stance: the base sole's world pose ``base`` (4x4, m) and the blocks at ``cells`` (K, 3)
-    near it as an octree, tested with the shared ``robot``. `free` takes chain-ordered
-    configurations (rad)."""
+    """One stance: the base sole's world pose ``base`` (4x4, m) and the blocks near it, read from
+    ``blocks()`` (cells (K, 3)) into an octree when a verdict needs it, tested with the shared
+    ``robot``. `free` takes chain-ordered configurations (rad)."""
 
-    def __init__(self, robot: CoalRobot, base: np.ndarray, cells: np.ndarray, block_side: float):
+    def __init__(self, robot: CoalRobot, base: np.ndarray, blocks: Callable[[], np.ndarray], block_side: float):
         import coal
         import pinocchio as pin
 
         self.robot, self.block_side, self._coal = robot, block_side, coal
         self.world_in_base = pin.SE3(rigid_inverse(base))
-        self._cells = np.asarray(cells, dtype=np.int32)
+        self._blocks = blocks       # kept instead of the cells: a stance holds no copy of them
         self._octree = None
 
-    def set_blocks(self, cells: np.ndarray) -> None:
-        """Test against the blocks at ``cells`` (K, 3) from now on."""
-        if not np.array_equal(cells, self._cells):
-            self._cells = np.asarray(cells, dtype=np.int32)
-            self._drop()
+    def blocks_changed(self) -> None:
+        """The blocks ``blocks()`` gives have changed: read them again at the next verdict."""
+        self._drop()
 
     def free(self, qc) -> bool:
         """True when no tested pair touches at the chain-ordered configuration ``qc`` (5,)."""
@@ -135,7 +134,7 @@ class CoalStance:
     def octree(self):
         """The blocks as a coal ``OcTree``, built now if it was not kept (`OCTREES_KEPT`)."""
         if self._octree is None:
-            centres = (self._cells.astype(float) + 0.5) * self.block_side
+            centres = (np.asarray(self._blocks(), dtype=float) + 0.5) * self.block_side
             self._octree = self._coal.makeOctree(centres.reshape(-1, 3), self.block_side)
         kept = _THREAD.__dict__.setdefault("octrees", OrderedDict())
         kept[self] = None

@@ -44,6 +44,7 @@ import threading
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import partial
 
 import coal
 import fcl
@@ -518,12 +519,12 @@ class CollisionChecker:
                 robot = robots[key] = CoalRobot(self.geometry, self._chain.base_foot, self.stance.carrying, self.parts,
                                                 [_shape(coal, p) for p in self.parts], self._pairs,
                                                 floor=self._floor_near)
-            self._fast = CoalStance(robot, self._base, self.world.surface_in(lo, hi), self.geometry.block_side)
+            self._fast = CoalStance(robot, self._base, partial(self.world.surface_in, lo, hi), self.geometry.block_side)
         elif self._fast_version != self.world.version:
             changed = self.world.changed_since(self._fast_version)
             # a change in the region grown by one cell may change which of its cells are exposed
             if changed is None or np.all((changed >= lo - 1) & (changed <= hi + 1), axis=1).any():
-                self._fast.set_blocks(self.world.surface_in(lo, hi))
+                self._fast.blocks_changed()
         self._fast_version = self.world.version
         return self._fast
 

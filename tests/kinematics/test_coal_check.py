@@ -74,7 +74,7 @@ def test_only_the_blocks_within_reach_are_in_the_octree(paper):
     world = CollisionWorld(PLATE + [far, near], paper.block_side)
     checker = CollisionChecker(paper, world, Stance(Dock(Face((2, 2, 0), Direction.PZ))))
     checker.is_free(np.zeros(5))
-    held = {tuple(c) for c in checker._fast._cells.tolist()}
+    held = {tuple(c) for c in checker._fast._blocks().tolist()}        # what its octree is built from
     assert near in held and far not in held and held <= set(world.cells)
 
 
@@ -97,15 +97,15 @@ def test_a_change_out_of_reach_keeps_the_octree_and_one_in_reach_rebuilds_it(pap
     world = CollisionWorld(PLATE, paper.block_side)
     checker = CollisionChecker(paper, world, Stance(Dock(Face((2, 2, 0), Direction.PZ))))
     checker.is_free(np.zeros(5))
-    held = checker._fast._cells
+    held = checker._fast._octree
     world.sync(PLATE + [(60, 0, 0)])                       # far away
     world.sync(PLATE + [(60, 0, 0), (61, 0, 0)])
     assert np.array_equal(world.changed_since(world.version - 2), [[60, 0, 0], [61, 0, 0]])
     checker.is_free(np.zeros(5))
-    assert checker._fast._cells is held
+    assert checker._fast._octree is held
     world.sync(PLATE + [(3, 3, 1)])                        # within reach, and the far blocks gone
     checker.is_free(np.zeros(5))
-    assert (3, 3, 1) in {tuple(c) for c in checker._fast._cells.tolist()}
+    assert checker._fast._octree is not held
 
 
 def test_verdicts_follow_the_world_after_more_changes_than_are_kept(paper):
