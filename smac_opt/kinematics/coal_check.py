@@ -11,8 +11,9 @@ parts and tests every pair, with no Python in between (COOKBOOK §4.1):
   only its octree;
 * the blocks near the stance are one coal ``OcTree`` of voxels of side L
   (the lattice itself: a voxel is a cell), built from the cells with an
-  exposed face, as the FCL world is, and rebuilt only when those cells
-  change (`CoalStance`); it is placed in the base sole's frame;
+  exposed face, as the FCL world is, when a verdict needs it; it is dropped
+  when a change falls within reach, or to keep only `OCTREES_KEPT` built
+  (`CoalStance`); it is placed in the base sole's frame;
 * the floor is a half-space z <= 0, present only when the robot can reach it;
 * the pairs are the FCL model's: every moving part against the blocks and
   the floor, and the non-adjacent parts against each other.
