@@ -101,11 +101,11 @@ class CoalRobot:
             self._owner = None
 
 
-OCTREES_KEPT = 2048
+OCTREES_KEPT = 256
 """Octrees kept built in each thread, the most recently used (about 60 kB each for 400 cells). A
 stance whose octree was dropped builds it again, about 50 µs, at its next verdict. Measured on
-pyramid-3176 x 8: peak memory 1.45 GiB keeping every octree, 1.29 GiB keeping 1,024, which cost
-3.7 s more of simulation (36 s)."""
+pyramid-11324 x 16: peak memory 4.13 GiB keeping 2,048, 3.73 GiB keeping 256, with no time
+lost (plan 217 and 199 s, simulation 227 and 198 s, another job beside both)."""
 
 _THREAD = threading.local()
 
