@@ -108,6 +108,7 @@ pyramid-11324 x 16: peak memory 4.13 GiB keeping 2,048, 3.73 GiB keeping 256, wi
 lost (plan 217 and 199 s, simulation 227 and 198 s, another job beside both)."""
 
 _THREAD = threading.local()
+"""Each thread's C++ state: its robot models (`shared_robot`) and the octrees kept built."""
 
 
 class CoalStance:
@@ -124,10 +125,6 @@ class CoalStance:
         self._blocks = blocks       # kept instead of the cells: a stance holds no copy of them
         self._octree = None
 
-    def blocks_changed(self) -> None:
-        """The blocks ``blocks()`` gives have changed: read them again at the next verdict."""
-        self._drop()
-
     def free(self, qc) -> bool:
         """True when no tested pair touches at the chain-ordered configuration ``qc`` (5,)."""
         return self.robot.free(self, qc)
@@ -141,9 +138,22 @@ class CoalStance:
         kept[self] = None
         kept.move_to_end(self)
         while len(kept) > OCTREES_KEPT:
-            kept.popitem(last=False)[0]._drop()
+            kept.popitem(last=False)[0].drop()
         return self._octree
 
-    def _drop(self) -> None:
+    def drop(self) -> None:
+        """Let the octree go; the next verdict reads ``blocks()`` again (they changed, or to save memory)."""
         self._octree = None
         self.robot.forget(self)
+
+
+def shared_robot(geometry: InchwormGeometry, base_foot: Foot, carrying: Carry, parts, pairs, *, floor: bool,
+                 shape: Callable) -> CoalRobot:
+    """This thread's `CoalRobot` for these arguments, built at the first call (``shape(part)``: a
+    part's coal shape). The stances of a thread share it, swapping their blocks in, so threads must
+    not."""
+    robots = _THREAD.__dict__.setdefault("robots", {})
+    key = (geometry, base_foot, carrying, parts, tuple(pairs), floor)
+    if key not in robots:
+        robots[key] = CoalRobot(geometry, base_foot, carrying, parts, [shape(p) for p in parts], pairs, floor=floor)
+    return robots[key]

@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import logging
 import math
-import threading
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -53,7 +52,7 @@ import numpy as np
 from ..design.geometry import InchwormGeometry
 from ..errors import InvalidInputError
 from ..lattice import DIRECTIONS, Cell, Structure, offset
-from .coal_check import CoalRobot, CoalStance
+from .coal_check import CoalStance, shared_robot
 from .docking import Carry, Dock, Foot, sole_frame
 from .model import BASE_ANKLE, BASE_SOLE, J2, J3, J4, TIP_SOLE, Chain, chain_frames, as_configurations, as_foot
 
@@ -68,9 +67,6 @@ CARRIED_BLOCK_GAP = 5e-4
 
 _CHANGES_KEPT = 64
 """Versions of a `CollisionWorld` whose changed cells are kept (`CollisionWorld.changed_since`)."""
-
-_THREAD = threading.local()
-"""Each thread's C++ robot models (`_coal_robots`)."""
 
 FLOOR = "floor"
 """The ``other`` of a `Contact` with the floor."""
@@ -511,20 +507,14 @@ class CollisionChecker:
         """The C++ test of this stance, against the blocks near it as the world stands now."""
         lo, hi = self._region
         if self._fast is None:
-            robots = _coal_robots()
-            key = (self.geometry, self._chain.base_foot, self.stance.carrying, self.parts, tuple(self._pairs),
-                   self._floor_near)
-            robot = robots.get(key)
-            if robot is None:
-                robot = robots[key] = CoalRobot(self.geometry, self._chain.base_foot, self.stance.carrying, self.parts,
-                                                [_shape(coal, p) for p in self.parts], self._pairs,
-                                                floor=self._floor_near)
+            robot = shared_robot(self.geometry, self._chain.base_foot, self.stance.carrying, self.parts, self._pairs,
+                                 floor=self._floor_near, shape=partial(_shape, coal))
             self._fast = CoalStance(robot, self._base, partial(self.world.surface_in, lo, hi), self.geometry.block_side)
         elif self._fast_version != self.world.version:
             changed = self.world.changed_since(self._fast_version)
             # a change in the region grown by one cell may change which of its cells are exposed
             if changed is None or np.all((changed >= lo - 1) & (changed <= hi + 1), axis=1).any():
-                self._fast.blocks_changed()
+                self._fast.drop()
         self._fast_version = self.world.version
         return self._fast
 
@@ -536,12 +526,6 @@ def _first_hit(o1, o2, cdata) -> bool:
     fcl.collide(o1, o2, cdata.request, cdata.result)
     cdata.done = cdata.result.is_collision
     return cdata.done
-
-
-def _coal_robots() -> dict[tuple, CoalRobot]:
-    """This thread's C++ robot models, one per geometry, base foot, carried block, parts, pairs and
-    floor: the checkers of a thread share them (they swap their blocks in), so threads must not."""
-    return _THREAD.__dict__.setdefault("robots", {})
 
 
 def _shape(lib, part: PartShape):
