@@ -46,12 +46,15 @@ from .tasks import Task
 
 WALK_TRIES = 4
 """Candidate stances whose grip passes that are tried with Face* before giving up on a block."""
-LEAN_CELLS = 1
-"""Hand-off cells a feeder keeps per receiver. Two, used in turn, would let it set the next block
-down while the receiver is on its way to the last, but the cells kept then wall in the feed
-(pyramid-316 with 4 and 8 robots: no lean plan, `plan_construction` falls back to the brigade)."""
+LEAN_CELLS = (2, 1)
+"""Hand-off cells a feeder keeps per receiver, the plans tried (`plan.plan_construction` keeps the
+one the estimate says is done first). Two, used in turn, let the feeder set the next block down
+while the receiver is on its way to the last; one walls in the feed less (pyramid-316 with 16
+robots: with two, no lean plan; a feed on each side: one is faster)."""
 NO_ROUTE = "walk: no carrying route"
 """How a walk refused over the column tops begins (`Worksite.walk`): no Face* search was made."""
+RELAY_GAIN = 2.0
+"""Cells: a relay takes a block from a stance at least this much nearer its target than the carrier's."""
 EST_STEP_S = 40.0
 """Plan-time estimate of an inching step (paper §V-B), for the order blocks are fed in."""
 EST_HANDLING_S = 35.0
@@ -62,9 +65,10 @@ class TaskBuilder:
     """Emits tasks for one plan; ``begin_layer`` and ``begin_round`` set the context."""
 
     def __init__(self, site: Site, reach: PlacementReach, blueprint: Collection[Cell],
-                 geometry: InchwormGeometry | None = None, *, seed: int = 0, lean: bool = False):
+                 geometry: InchwormGeometry | None = None, *, seed: int = 0, lean: bool = False, keep: int = 1):
         self.site = site
         self.lean = lean                                      # lean feeding (`deliver`); False: the brigade
+        self.keep = keep                                      # lean: hand-off cells kept per receiver
         self.work = Worksite(site.floor, geometry, seed=seed)
         g = self.work.geometry
         self.state = BuildState(site, blueprint, clearance=math.ceil(max(g.a, g.d) / g.block_side - 1e-9))
@@ -451,10 +455,11 @@ class TaskBuilder:
 
     def lean_cells(self, carrier: int, receiver: int, toward: Cell) -> Iterable[Cell]:
         """Cells the carrier can set a block on without a step (within the reach model of its
-        stance), for ``receiver``: the `LEAN_CELLS` kept for it, the one used longest ago first
+        stance), for ``receiver``: the ``keep`` kept for it, the one used longest ago first
         (until it has them all, new ones nearest ``toward`` first). Never a cell still to build, a
         feed, a pivot or a robot's column; a new one is not next to (8-neighbours) a cell kept for another
-        receiver, so that blocks lying there do not wall in the feed."""
+        receiver, so that blocks lying there do not wall in the feed; last, the cells kept for other
+        receivers (shared, used in turn)."""
         st, here = self.state, self.state.stance[carrier].cell
         kept = self._lean.setdefault(carrier, {})
         mine = kept.setdefault(receiver, [])
@@ -463,7 +468,8 @@ class TaskBuilder:
         disk = [(here[0] + dx, here[1] + dy) for dx, dy in self.stances.reach.offsets if dx * dx + dy * dy <= r2]
         disk.sort(key=lambda c: ((c[0] - toward[0]) ** 2 + (c[1] - toward[1]) ** 2, c))
         fresh = [c for c in disk if c not in mine and all(max(abs(c[0] - o[0]), abs(c[1] - o[1])) > 1 for o in crowd)]
-        for col in (fresh + mine if len(mine) < LEAN_CELLS else mine + fresh):
+        shared = [c for c in disk if c in crowd and c not in mine]    # another receiver's, used in turn
+        for col in (fresh + mine if len(mine) < self.keep else mine + fresh) + shared:
             if col not in st.floor or col in st.feeds or col in self.pivots:
                 continue
             cell = (col[0], col[1], st.height(col))
@@ -476,24 +482,32 @@ class TaskBuilder:
         if col in mine:
             mine.remove(col)
         mine.append(col)
-        del mine[:-LEAN_CELLS]
+        del mine[:-self.keep]
 
-    def _hand_over_lean(self, carrier: int, receiver: int, division: int, target: Cell, block: int) -> bool:
+    def _hand_over_lean(self, carrier: int, receiver: int, division: int, target: Cell, block: int,
+                        relay: bool = False) -> bool:
         """The carrier, which has just picked at a feed, sets the block down without a step on a
         cell (`lean_cells`) the receiver can walk to, pick it from and carry it on from to
         ``target``: a feeder picks, swings and hands off in place, and the builder fetches.
         The cells kept for hand-offs are planned as if a block lay on each (`_keep`), so every walk
         of the round goes around them; False when no cell works."""
         here = self.state.stance[carrier]
-        for k, hand in enumerate(self.lean_cells(carrier, receiver, self.homes[division][1])):
-            if k >= WALK_TRIES:
+        tried = 0
+        for hand in self.lean_cells(carrier, receiver, self.homes[division][1]):
+            if tried >= WALK_TRIES:
                 break
             was_kept = hand in self._kept
             self._unkeep(hand)
             take = None
             if self.work.grip(here, top_face((hand[0], hand[1], hand[2] - 1)), holding=True) is None:
-                take = self._reach(receiver, self.ranked(receiver, hand), top_face(hand), False, Counter(),
-                                   tries=1, make_way=False)
+                tried += 1
+                stances = self.ranked(receiver, hand)
+                if relay:      # a relay stands nearer the target than the carrier, as near as it can
+                    near = math.dist(here.cell, target) - RELAY_GAIN
+                    now = self.state.stance[receiver]
+                    stances = sorted((f for f in stances if math.dist(f.cell, target) <= near),
+                                     key=lambda f: (f != now, math.dist(f.cell, target)))
+                take = self._reach(receiver, stances, top_face(hand), False, Counter(), tries=1, make_way=False)
             if take is not None and take[0] != here and self._carries_on(receiver, take, target):
                 self._keep_lean(carrier, receiver, hand[:2])
                 self.place(carrier, hand, "handoff", block, found=(here, None))
@@ -558,7 +572,7 @@ class TaskBuilder:
         return False
 
     def deliver(self, target: Cell, division: int, route: Sequence[int], staffed: Mapping[int, int],
-                feed: Column, ferry: FerryNetwork, feeder: int | None = None) -> None:
+                feed: Column, ferry: FerryNetwork, feeder: int | None = None, relays: Sequence[int] = ()) -> None:
         """Feed one block and carry it along ``route`` (division ids from the feeding division)
         to ``target``. The robot at the feed (``feeder``, a robot without a division this round,
         else the feeding division's) picks it and, where its reach allows, hands it in place to the
@@ -579,9 +593,13 @@ class TaskBuilder:
         builder = staffed[division]
         lean = self.lean and carrier != builder and (feeder is not None
                                                       or self.clock[carrier] >= self.clock[builder])
-        if lean and self._hand_over_lean(carrier, builder, division, target, block):
-            self.place(builder, target, "build", block)       # the builder fetched it from the feeder
-            return
+        if lean:
+            for receiver in [*relays, builder]:
+                if self._hand_over_lean(carrier, receiver, division, target, block, relay=receiver != builder):
+                    carrier = receiver
+            if carrier == builder:
+                self.place(builder, target, "build", block)   # the builder fetched it from the feeder
+                return
         if carrier != staffed[chain[0]] and self._hand_over(carrier, staffed[chain[0]], chain[0], chain[0], block,
                                                             ferry):
             carrier = staffed[chain[0]]

@@ -64,7 +64,7 @@ from ..lattice import Cell, Structure, manhattan
 from ..navigation.surface import Surface
 from ..navigation.worksite import carry_climb
 from .achievability import require_achievable
-from .builder import TaskBuilder
+from .builder import LEAN_CELLS, TaskBuilder
 from .claims import CLAIM_RULES, ClaimResult, auction_claims, optimal_claims
 from .divisions import (DEFAULT_MILP_MAX_CELLS, METHODS, Division, DivisionSolve, LayerDivisions, make_divisions,
                         merge_lids)
@@ -357,15 +357,20 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
             solved[z] = merge_lids(ld, lambda c: c[2] == 0 or (c[0], c[1], c[2] - 1) in structure)
         return solved[z]
 
-    try:
-        builder, layers = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of,
-                                       lean=feeding == "lean")
-    except InfeasiblePlanError as exc:
-        if feeding != "lean":
-            raise
-        log.info("lean feeding: %s; planned again with the brigade", exc)   # blocks at hand-offs wall a robot in
+    planned = None
+    for keep in LEAN_CELLS if feeding == "lean" else ():
+        try:
+            lean = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of, lean=True, keep=keep)
+        except InfeasiblePlanError as exc:         # blocks at hand-offs wall a robot in
+            log.info("lean feeding, %d hand-off cells per receiver: %s", keep, exc)
+            continue
+        if planned is None or max(lean[0].clock.values()) < max(planned[0].clock.values()):
+            planned = lean
+    if planned is None and feeding == "lean":
+        log.info("lean feeding walls a robot in; planned again with the brigade")
         feeding = "brigade"
-        builder, layers = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of, lean=False)
+    builder, layers = planned or _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of,
+                                              lean=False)
     builder.finish()
     planned_scaffold = None
     if scaffold is not None:
@@ -385,9 +390,10 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
 
 
 def _plan_layers(structure: Structure, site: Site, reach: PlacementReach, geometry, seed: int, claim: str,
-                 divisions_of, *, lean: bool) -> tuple[TaskBuilder, list[LayerPlan]]:
-    """Every layer, bottom-up, with a fresh `TaskBuilder` (``lean``: lean feeding, `FEEDING`)."""
-    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed, lean=lean)
+                 divisions_of, *, lean: bool, keep: int = 1) -> tuple[TaskBuilder, list[LayerPlan]]:
+    """Every layer, bottom-up, with a fresh `TaskBuilder` (``lean``: lean feeding, `FEEDING`, with
+    ``keep`` hand-off cells per receiver)."""
+    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed, lean=lean, keep=keep)
     layers: list[LayerPlan] = []
     for z in range(structure.layers):
         ld = divisions_of(z)
@@ -485,6 +491,7 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
         for r in rnd.idle:
             if r not in feeders.values():
                 builder.park(r)
+        relays = _relays(rnd.idle, feeders, [i for i in rnd.divisions], by_id) if builder.lean else {}
         for i in rnd.divisions:
             builder.move_toward(staffed[i], done[i][0][0], "disperse")
         laid: dict[int, list[Cell]] = {i: [] for i in rnd.divisions}     # the order blocks really go in
@@ -492,7 +499,7 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
         def feed(i: int, cell: Cell) -> None:
             laid[i].append(cell)
             builder.deliver(cell, i, ferry.routes[i], staffed, site.feeds[by_id[i].feed], ferry,
-                            feeders.get(by_id[i].feed))
+                            feeders.get(by_id[i].feed), relays.get(i, ()))
 
         while any(queues.values()):
             live = [i for i in rnd.divisions if queues[i]]
@@ -533,6 +540,17 @@ def _feeders(idle: Sequence[int], feeds: set[int], state, site: Site) -> dict[in
         r = min(free, key=lambda r: (abs(state.stance[r].cell[0] - fx) + abs(state.stance[r].cell[1] - fy), r))
         out[f] = r
         free.discard(r)
+    return out
+
+
+def _relays(idle: Sequence[int], feeders: dict[int, int], divisions: Sequence[int], by_id) -> dict[int, list[int]]:
+    """Division id -> the robots left without a division or a feed this round that relay its blocks
+    from the feeder, dealt to the divisions farthest from their feeds first."""
+    spare = [r for r in idle if r not in feeders.values()]
+    far = sorted(divisions, key=lambda i: (-by_id[i].priority, i))
+    out: dict[int, list[int]] = {}
+    for k, r in enumerate(spare):
+        out.setdefault(far[k % len(far)], []).append(r)
     return out
 
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from lattice_strategies import structures as random_structures
 
-import smac_opt.planning.builder as builder_module
+import smac_opt.planning.plan as plan_module
 from smac_opt import structures
 from smac_opt.errors import InfeasiblePlanError, InvalidInputError
 from smac_opt.planning import ConstructionPlan, Site, is_achievable, plan_construction
@@ -42,8 +42,8 @@ def test_the_feeder_hands_blocks_out_in_place_and_the_run_is_faster(corner4):
         report = replay(r.events)
         assert r.success and report.ok, report.first()
         assert report.placed == 316 and r.lower_bound_s <= r.makespan_s
-    # measured 24.98 h (brigade) and 22.39 h (lean), paper timing; the margin keeps the claim, not the digits
-    assert fast.makespan_s < 0.95 * slow.makespan_s
+    # measured 24.98 h (brigade) and 15.27 h (lean), paper timing; the margin keeps the claim, not the digits
+    assert fast.makespan_s < 0.75 * slow.makespan_s
 
 
 def test_a_robot_without_a_division_stays_at_the_feed_and_feeds():
@@ -60,15 +60,50 @@ def test_a_robot_without_a_division_stays_at_the_feed_and_feeds():
     report = replay(result.events)
     assert result.success and report.ok, report.first()
     brigade = simulate(plan_construction(s, site=site))
-    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.63 h against 8.57 h
+    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.20 h against 8.57 h
 
 
-def test_a_lean_plan_that_walls_a_robot_in_is_made_again_as_a_brigade(corner4, monkeypatch):
-    # two kept hand-off cells per builder wall in the corner feed of the pyramid with 4 robots
-    monkeypatch.setattr(builder_module, "LEAN_CELLS", 2)
-    plan = plan_construction(PYRAMID, site=corner4["brigade"].site, feeding="lean")
+def test_a_lean_plan_that_walls_a_robot_in_is_made_with_one_kept_cell_then_as_a_brigade(monkeypatch):
+    site = Site.default(PYRAMID, 16)
+    assert plan_construction(PYRAMID, site=site, feeding="lean").feeding == "lean"     # one kept cell works
+    # two kept hand-off cells per builder wall in the corner feed of the pyramid with 16 robots
+    monkeypatch.setattr(plan_module, "LEAN_CELLS", (2,))
+    plan = plan_construction(PYRAMID, site=site, feeding="lean")
     assert plan.feeding == "brigade"
-    assert plan.tasks() == corner4["brigade"].tasks()
+    assert plan.tasks() == plan_construction(PYRAMID, site=site).tasks()
+
+
+def test_of_the_lean_plans_the_one_estimated_to_finish_first_is_kept(corner4, monkeypatch):
+    finish = {}
+    real = plan_module._plan_layers
+
+    def spy(*args, keep=1, **kwargs):
+        builder, layers = real(*args, keep=keep, **kwargs)
+        finish[keep] = max(builder.clock.values())
+        return builder, layers
+
+    monkeypatch.setattr(plan_module, "_plan_layers", spy)
+    plan = plan_construction(PYRAMID, site=corner4["lean"].site, feeding="lean")
+    assert sorted(finish) == sorted(plan_module.LEAN_CELLS) and len(set(finish.values())) == len(finish)
+    best = min(finish, key=finish.get)
+    monkeypatch.setattr(plan_module, "LEAN_CELLS", (best,))
+    assert plan_construction(PYRAMID, site=corner4["lean"].site, feeding="lean").tasks() == plan.tasks()
+
+
+def test_robots_without_a_division_or_a_feed_relay_blocks_up_to_the_top(corner4):
+    top = corner4["lean"].layers[-1]                     # pyramid-316's top, 16 blocks, one division
+    assert len(top.divisions) == 1
+    tasks = [t for d in top.divisions for t in d.tasks] + list(top.idle_tasks)
+    hands: dict[int, list] = {}
+    for t in sorted(tasks, key=lambda t: t.seq):
+        if t.kind == "pick":
+            hands.setdefault(t.block, []).append(t)
+    relays = {t.robot for t in tasks if t.division is None and t.purpose == "handoff"}
+    assert len(relays) == 3                              # the feeder and two relays, one builder
+    # most blocks go through every robot's hands, the relays never taking a step (measured 12 of 16)
+    chained = [b for b, picks in hands.items() if len({t.robot for t in picks}) == 4
+               and all(t.travel == 0 for t in picks[1:-1])]
+    assert len(chained) >= 10
 
 
 def test_feeding_is_kept_by_the_json_round_trip_and_checked(corner4):
