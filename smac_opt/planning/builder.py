@@ -46,11 +46,11 @@ from .tasks import Task
 
 WALK_TRIES = 4
 """Candidate stances whose grip passes that are tried with Face* before giving up on a block."""
-LEAN_CELLS = (2, 1)
-"""Hand-off cells a feeder keeps per receiver, the plans tried (`plan.plan_construction` keeps the
-one the estimate says is done first). Two, used in turn, let the feeder set the next block down
-while the receiver is on its way to the last; one walls in the feed less (pyramid-316 with 16
-robots: with two, no lean plan; a feed on each side: one is faster)."""
+LEAN_CELLS = 1
+"""Hand-off cells a feeder keeps per receiver. Two, used in turn, let it set the next block down
+while the receiver is on its way to the last: pyramid-316, one feed, 4 robots 16.5 -> 15.3 h; but
+the blocks lying there wall in the feed (16 robots: no lean plan) or, in a run, a robot on its
+way to its block (bridge, 3 robots: a deadlock the plan did not foresee)."""
 NO_ROUTE = "walk: no carrying route"
 """How a walk refused over the column tops begins (`Worksite.walk`): no Face* search was made."""
 RELAY_GAIN = 2.0
@@ -65,10 +65,9 @@ class TaskBuilder:
     """Emits tasks for one plan; ``begin_layer`` and ``begin_round`` set the context."""
 
     def __init__(self, site: Site, reach: PlacementReach, blueprint: Collection[Cell],
-                 geometry: InchwormGeometry | None = None, *, seed: int = 0, lean: bool = False, keep: int = 1):
+                 geometry: InchwormGeometry | None = None, *, seed: int = 0, lean: bool = False):
         self.site = site
         self.lean = lean                                      # lean feeding (`deliver`); False: the brigade
-        self.keep = keep                                      # lean: hand-off cells kept per receiver
         self.work = Worksite(site.floor, geometry, seed=seed)
         g = self.work.geometry
         self.state = BuildState(site, blueprint, clearance=math.ceil(max(g.a, g.d) / g.block_side - 1e-9))
@@ -455,7 +454,7 @@ class TaskBuilder:
 
     def lean_cells(self, carrier: int, receiver: int, toward: Cell) -> Iterable[Cell]:
         """Cells the carrier can set a block on without a step (within the reach model of its
-        stance), for ``receiver``: the ``keep`` kept for it, the one used longest ago first
+        stance), for ``receiver``: the `LEAN_CELLS` kept for it, the one used longest ago first
         (until it has them all, new ones nearest ``toward`` first). Never a cell still to build, a
         feed, a pivot or a robot's column; a new one is not next to (8-neighbours) a cell kept for another
         receiver, so that blocks lying there do not wall in the feed; last, the cells kept for other
@@ -469,7 +468,7 @@ class TaskBuilder:
         disk.sort(key=lambda c: ((c[0] - toward[0]) ** 2 + (c[1] - toward[1]) ** 2, c))
         fresh = [c for c in disk if c not in mine and all(max(abs(c[0] - o[0]), abs(c[1] - o[1])) > 1 for o in crowd)]
         shared = [c for c in disk if c in crowd and c not in mine]    # another receiver's, used in turn
-        for col in (fresh + mine if len(mine) < self.keep else mine + fresh) + shared:
+        for col in (fresh + mine if len(mine) < LEAN_CELLS else mine + fresh) + shared:
             if col not in st.floor or col in st.feeds or col in self.pivots:
                 continue
             cell = (col[0], col[1], st.height(col))
@@ -482,7 +481,7 @@ class TaskBuilder:
         if col in mine:
             mine.remove(col)
         mine.append(col)
-        del mine[:-self.keep]
+        del mine[:-LEAN_CELLS]
 
     def _hand_over_lean(self, carrier: int, receiver: int, division: int, target: Cell, block: int,
                         relay: bool = False) -> bool:
@@ -577,7 +576,10 @@ class TaskBuilder:
         to ``target``. The robot at the feed (``feeder``, a robot without a division this round,
         else the feeding division's) picks it and, where its reach allows, hands it in place to the
         division's robot, who fetches it (lean feeding): always from a ``feeder``, else when the
-        estimate says the robot at the feed is busier than the builder (`clock`). Otherwise each
+        estimate says the robot at the feed is busier than the builder (`clock`). On the way the
+        ``relays`` (robots with neither a division nor a feed) take it in turn, each from a stance
+        at least `RELAY_GAIN` nearer ``target`` than the last, and hand it on in place; a relay
+        that cannot is passed over. Otherwise each
         staffed division's robot carries it to a hand-off toward the next staffed division (the
         paper's brigade; a feeder without a division hands it toward the feeding division);
         unstaffed divisions are crossed by the carrier; if no hand-off cell works the carrier goes

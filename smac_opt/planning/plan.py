@@ -31,8 +31,11 @@ Per layer, bottom-up:
      done first; a robot left without a division stays at the feed, picks
      and, without a step, sets the block down where the builder fetches it
      (`TaskBuilder.deliver`); the feeding division's robot does the same
-     while the estimate says it is the busier one. A lean plan that walls a
-     robot in is made again as a brigade (``ConstructionPlan.feeding``).
+     while the estimate says it is the busier one. Robots left without a
+     division or a feed relay: each takes the block from a stance nearer
+     the division and hands it on in place (`_relays`: to the divisions
+     farthest from their feeds first). A lean plan that walls a robot in is
+     made again as a brigade (``ConstructionPlan.feeding``).
 
 Assumptions where the paper is silent: a robot's claim cost is its
 wavefront travel to the division's centre column (over any climb: it walks
@@ -40,7 +43,8 @@ there empty, and an empty robot climbs walls); a block is handed on
 only between divisions staffed in the current round, and the carrier
 crosses any unstaffed division on its route itself (built divisions are
 not kept staffed as relays, so on layers with many more divisions than
-robots the builders fetch most blocks from the feed themselves).
+robots the builders fetch most blocks from the feed themselves; with lean
+feeding, only robots without a division relay).
 
 The result is a `ConstructionPlan` of frozen dataclasses with a JSON round
 trip; `ConstructionPlan.tasks()` lists every task in execution order.
@@ -64,7 +68,7 @@ from ..lattice import Cell, Structure, manhattan
 from ..navigation.surface import Surface
 from ..navigation.worksite import carry_climb
 from .achievability import require_achievable
-from .builder import LEAN_CELLS, TaskBuilder
+from .builder import TaskBuilder
 from .claims import CLAIM_RULES, ClaimResult, auction_claims, optimal_claims
 from .divisions import (DEFAULT_MILP_MAX_CELLS, METHODS, Division, DivisionSolve, LayerDivisions, make_divisions,
                         merge_lids)
@@ -357,20 +361,15 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
             solved[z] = merge_lids(ld, lambda c: c[2] == 0 or (c[0], c[1], c[2] - 1) in structure)
         return solved[z]
 
-    planned = None
-    for keep in LEAN_CELLS if feeding == "lean" else ():
-        try:
-            lean = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of, lean=True, keep=keep)
-        except InfeasiblePlanError as exc:         # blocks at hand-offs wall a robot in
-            log.info("lean feeding, %d hand-off cells per receiver: %s", keep, exc)
-            continue
-        if planned is None or max(lean[0].clock.values()) < max(planned[0].clock.values()):
-            planned = lean
-    if planned is None and feeding == "lean":
-        log.info("lean feeding walls a robot in; planned again with the brigade")
+    try:
+        builder, layers = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of,
+                                       lean=feeding == "lean")
+    except InfeasiblePlanError as exc:
+        if feeding != "lean":
+            raise
+        log.info("lean feeding: %s; planned again with the brigade", exc)   # blocks at hand-offs wall a robot in
         feeding = "brigade"
-    builder, layers = planned or _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of,
-                                              lean=False)
+        builder, layers = _plan_layers(structure, site, reach, geometry, seed, claim, divisions_of, lean=False)
     builder.finish()
     planned_scaffold = None
     if scaffold is not None:
@@ -390,10 +389,9 @@ def plan_construction(structure: Structure, robots: int | None = None, *, site: 
 
 
 def _plan_layers(structure: Structure, site: Site, reach: PlacementReach, geometry, seed: int, claim: str,
-                 divisions_of, *, lean: bool, keep: int = 1) -> tuple[TaskBuilder, list[LayerPlan]]:
-    """Every layer, bottom-up, with a fresh `TaskBuilder` (``lean``: lean feeding, `FEEDING`, with
-    ``keep`` hand-off cells per receiver)."""
-    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed, lean=lean, keep=keep)
+                 divisions_of, *, lean: bool) -> tuple[TaskBuilder, list[LayerPlan]]:
+    """Every layer, bottom-up, with a fresh `TaskBuilder` (``lean``: lean feeding, `FEEDING`)."""
+    builder = TaskBuilder(site, reach, structure.cells, geometry, seed=seed, lean=lean)
     layers: list[LayerPlan] = []
     for z in range(structure.layers):
         ld = divisions_of(z)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from lattice_strategies import structures as random_structures
 
-import smac_opt.planning.plan as plan_module
+import smac_opt.planning.builder as builder_module
 from smac_opt import structures
 from smac_opt.errors import InfeasiblePlanError, InvalidInputError
 from smac_opt.planning import ConstructionPlan, Site, is_achievable, plan_construction
@@ -42,7 +42,7 @@ def test_the_feeder_hands_blocks_out_in_place_and_the_run_is_faster(corner4):
         report = replay(r.events)
         assert r.success and report.ok, report.first()
         assert report.placed == 316 and r.lower_bound_s <= r.makespan_s
-    # measured 24.98 h (brigade) and 15.27 h (lean), paper timing; the margin keeps the claim, not the digits
+    # measured 24.98 h (brigade) and 16.48 h (lean), paper timing; the margin keeps the claim, not the digits
     assert fast.makespan_s < 0.75 * slow.makespan_s
 
 
@@ -63,31 +63,14 @@ def test_a_robot_without_a_division_stays_at_the_feed_and_feeds():
     assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.20 h against 8.57 h
 
 
-def test_a_lean_plan_that_walls_a_robot_in_is_made_with_one_kept_cell_then_as_a_brigade(monkeypatch):
+def test_a_lean_plan_that_walls_a_robot_in_is_made_again_as_a_brigade(monkeypatch):
     site = Site.default(PYRAMID, 16)
-    assert plan_construction(PYRAMID, site=site, feeding="lean").feeding == "lean"     # one kept cell works
+    assert plan_construction(PYRAMID, site=site, feeding="lean").feeding == "lean"
     # two kept hand-off cells per builder wall in the corner feed of the pyramid with 16 robots
-    monkeypatch.setattr(plan_module, "LEAN_CELLS", (2,))
+    monkeypatch.setattr(builder_module, "LEAN_CELLS", 2)
     plan = plan_construction(PYRAMID, site=site, feeding="lean")
     assert plan.feeding == "brigade"
     assert plan.tasks() == plan_construction(PYRAMID, site=site).tasks()
-
-
-def test_of_the_lean_plans_the_one_estimated_to_finish_first_is_kept(corner4, monkeypatch):
-    finish = {}
-    real = plan_module._plan_layers
-
-    def spy(*args, keep=1, **kwargs):
-        builder, layers = real(*args, keep=keep, **kwargs)
-        finish[keep] = max(builder.clock.values())
-        return builder, layers
-
-    monkeypatch.setattr(plan_module, "_plan_layers", spy)
-    plan = plan_construction(PYRAMID, site=corner4["lean"].site, feeding="lean")
-    assert sorted(finish) == sorted(plan_module.LEAN_CELLS) and len(set(finish.values())) == len(finish)
-    best = min(finish, key=finish.get)
-    monkeypatch.setattr(plan_module, "LEAN_CELLS", (best,))
-    assert plan_construction(PYRAMID, site=corner4["lean"].site, feeding="lean").tasks() == plan.tasks()
 
 
 def test_robots_without_a_division_or_a_feed_relay_blocks_up_to_the_top(corner4):
