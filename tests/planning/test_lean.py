@@ -89,6 +89,18 @@ def test_robots_without_a_division_or_a_feed_relay_blocks_up_to_the_top(corner4)
     assert len(chained) >= 10
 
 
+def test_builders_share_a_hand_off_cell_when_the_feed_has_no_free_one(corner4):
+    # pyramid-316, one feed, 4 robots: around the corner feed there is room for cells kept
+    # apart for two builders; the third shares one (measured: [-1, 2, 0], every layer but the top)
+    for layer in corner4["lean"].layers[:-1]:
+        takers: dict = {}
+        for d in layer.divisions:
+            for t in d.tasks:
+                if t.kind == "pick" and t.purpose == "handoff":
+                    takers.setdefault(t.cell, set()).add(t.robot)
+        assert any(len(robots) > 1 for robots in takers.values())
+
+
 def test_feeding_is_kept_by_the_json_round_trip_and_checked(corner4):
     lean = corner4["lean"]
     again = ConstructionPlan.from_json(lean.to_json())
