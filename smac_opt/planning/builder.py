@@ -577,9 +577,11 @@ class TaskBuilder:
         else the feeding division's) picks it and, where its reach allows, hands it in place to the
         division's robot, who fetches it (lean feeding): always from a ``feeder``, else when the
         estimate says the robot at the feed is busier than the builder (`clock`). On the way the
-        ``relays`` (robots with neither a division nor a feed) take it in turn, each from a stance
-        at least `RELAY_GAIN` nearer ``target`` than the last, and hand it on in place; a relay
-        that cannot is passed over. Otherwise each
+        ``relays`` (robots with neither a division nor a feed), then, with one feed, the robots of
+        the staffed divisions on the route that the estimate has free before the builder (the
+        brigade's stations; with several feeds they slowed pyramid-316 with 8 robots from 4.3 h
+        to 5.7 h), take it in turn, each from a stance at least `RELAY_GAIN` nearer ``target``
+        than the last, and hand it on in place; one that cannot is passed over. Otherwise each
         staffed division's robot carries it to a hand-off toward the next staffed division (the
         paper's brigade; a feeder without a division hands it toward the feeding division);
         unstaffed divisions are crossed by the carrier; if no hand-off cell works the carrier goes
@@ -596,7 +598,9 @@ class TaskBuilder:
         lean = self.lean and carrier != builder and (feeder is not None
                                                       or self.clock[carrier] >= self.clock[builder])
         if lean:
-            for receiver in [*relays, builder]:
+            helpers = [staffed[d] for d in chain[:-1] if staffed[d] != carrier
+                       and self.clock[staffed[d]] < self.clock[builder]] if len(self.site.feeds) == 1 else []
+            for receiver in [*relays, *helpers, builder]:
                 if self._hand_over_lean(carrier, receiver, division, target, block, relay=receiver != builder):
                     carrier = receiver
             if carrier == builder:

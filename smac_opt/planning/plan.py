@@ -34,8 +34,10 @@ Per layer, bottom-up:
      while the estimate says it is the busier one. Robots left without a
      division or a feed relay: each takes the block from a stance nearer
      the division and hands it on in place (`_relays`: to the divisions
-     farthest from their feeds first). A lean plan that walls a robot in is
-     made again as a brigade (``ConstructionPlan.feeding``).
+     farthest from their feeds first, none nearer than `RELAY_STEPS`); with
+     one feed, so do the robots of divisions on the block's route the
+     estimate has free before its builder. A lean plan that walls a robot in is made again as
+     a brigade (``ConstructionPlan.feeding``).
 
 Assumptions where the paper is silent: a robot's claim cost is its
 wavefront travel to the division's centre column (over any climb: it walks
@@ -44,7 +46,8 @@ only between divisions staffed in the current round, and the carrier
 crosses any unstaffed division on its route itself (built divisions are
 not kept staffed as relays, so on layers with many more divisions than
 robots the builders fetch most blocks from the feed themselves; with lean
-feeding, only robots without a division relay).
+feeding, robots without a division relay, and with one feed the robots
+of the staffed divisions on a block's route).
 
 The result is a `ConstructionPlan` of frozen dataclasses with a JSON round
 trip; `ConstructionPlan.tasks()` lists every task in execution order.
@@ -91,6 +94,10 @@ FEEDING = ("brigade", "lean")
 (paper §IV-A); lean: a robot at the feed hands blocks out in place, builders fetch them, and a
 robot with no division feeds (`TaskBuilder.deliver`), blocks going to whoever the estimate says is
 free first."""
+RELAY_STEPS = 6
+"""Wavefront steps: a division nearer its feed than this gets no relays, whose hand-offs would cost
+more than the walks they save (4 robots, one feed: the 27-block cube 0.78 h without them, 1.49 h
+with; pyramid-316's top layer, 12 steps out, 2.4 h -> 0.5 h with two)."""
 PLAN_FORMAT = "smac_opt.construction_plan"
 PLAN_VERSION = 1
 
@@ -489,7 +496,7 @@ def _plan_layer(z: int, cells: Sequence[Cell], ld: LayerDivisions, builder: Task
         for r in rnd.idle:
             if r not in feeders.values():
                 builder.park(r)
-        relays = _relays(rnd.idle, feeders, [i for i in rnd.divisions], by_id) if builder.lean else {}
+        relays = _relays(rnd.idle, feeders, rnd.divisions, by_id) if builder.lean else {}
         for i in rnd.divisions:
             builder.move_toward(staffed[i], done[i][0][0], "disperse")
         laid: dict[int, list[Cell]] = {i: [] for i in rnd.divisions}     # the order blocks really go in
@@ -543,9 +550,12 @@ def _feeders(idle: Sequence[int], feeds: set[int], state, site: Site) -> dict[in
 
 def _relays(idle: Sequence[int], feeders: dict[int, int], divisions: Sequence[int], by_id) -> dict[int, list[int]]:
     """Division id -> the robots left without a division or a feed this round that relay its blocks
-    from the feeder, dealt to the divisions farthest from their feeds first."""
+    from the feeder, dealt to the divisions farthest from their feeds first (none to one nearer
+    than `RELAY_STEPS`)."""
     spare = [r for r in idle if r not in feeders.values()]
-    far = sorted(divisions, key=lambda i: (-by_id[i].priority, i))
+    far = sorted((i for i in divisions if by_id[i].priority >= RELAY_STEPS), key=lambda i: (-by_id[i].priority, i))
+    if not far:
+        return {}
     out: dict[int, list[int]] = {}
     for k, r in enumerate(spare):
         out.setdefault(far[k % len(far)], []).append(r)

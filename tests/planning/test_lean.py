@@ -89,6 +89,32 @@ def test_robots_without_a_division_or_a_feed_relay_blocks_up_to_the_top(corner4)
     assert len(chained) >= 10
 
 
+def relay_picks(plan: ConstructionPlan) -> list:
+    """Picks from a hand-off cell by a robot with no division (a relay)."""
+    return [t for t in plan.tasks() if t.kind == "pick" and t.purpose == "handoff" and t.division is None]
+
+
+def test_a_division_near_its_feed_gets_no_relays(corner4):
+    # the cube's layers are 2-4 wavefront steps from the feed: relays would cost more than they
+    # save (0.78 h without, 1.49 h with, 4 robots); the pyramid's top, 12 steps out, gets two
+    cube = structures.cube()
+    plan = plan_construction(cube, site=Site.default(cube, 4), feeding="lean")
+    assert plan.feeding == "lean" and not relay_picks(plan)
+    assert relay_picks(corner4["lean"])
+
+
+def test_a_builder_free_before_another_relays_its_blocks_in_place(corner4):
+    # the brigade's stations: the robot of a division on the block's route takes it and hands it
+    # on without a step, when the estimate has it free before the block's builder
+    tasks = corner4["lean"].tasks()
+    built_by = {t.block: t.division for t in tasks if t.kind == "place" and t.purpose == "build"}
+    in_place = [a for x, a, b in zip(tasks, tasks[1:], tasks[2:])
+                if x.purpose == a.purpose == b.purpose == "handoff" and x.travel == b.travel == 0
+                and x.block == a.block == b.block and a.kind == "pick" and b.robot == a.robot
+                and a.division is not None and built_by[a.block] != a.division]
+    assert len(in_place) >= 3          # measured 5; none without the stations
+
+
 def test_builders_share_a_hand_off_cell_when_the_feed_has_no_free_one(corner4):
     # pyramid-316, one feed, 4 robots: around the corner feed there is room for cells kept
     # apart for two builders; the third shares one (measured: [-1, 2, 0], every layer but the top)
