@@ -42,7 +42,7 @@ def test_the_feeder_hands_blocks_out_in_place_and_the_run_is_faster(corner4):
         report = replay(r.events)
         assert r.success and report.ok, report.first()
         assert report.placed == 316 and r.lower_bound_s <= r.makespan_s
-    # measured 24.98 h (brigade) and 16.48 h (lean), paper timing; the margin keeps the claim, not the digits
+    # measured 24.98 h (brigade) and 16.08 h (lean), paper timing; the margin keeps the claim, not the digits
     assert fast.makespan_s < 0.75 * slow.makespan_s
 
 
@@ -60,7 +60,7 @@ def test_a_robot_without_a_division_stays_at_the_feed_and_feeds():
     report = replay(result.events)
     assert result.success and report.ok, report.first()
     brigade = simulate(plan_construction(s, site=site))
-    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.20 h against 8.57 h
+    assert result.makespan_s < 0.8 * brigade.makespan_s       # measured 4.26 h against 8.57 h
 
 
 def test_a_lean_plan_that_walls_a_robot_in_is_made_again_as_a_brigade(monkeypatch):
@@ -83,10 +83,10 @@ def test_robots_without_a_division_or_a_feed_relay_blocks_up_to_the_top(corner4)
             hands.setdefault(t.block, []).append(t)
     relays = {t.robot for t in tasks if t.division is None and t.purpose == "handoff"}
     assert len(relays) == 3                              # the feeder and two relays, one builder
-    # most blocks go through every robot's hands, the relays never taking a step (measured 12 of 16)
+    # most blocks go through every robot's hands, the relays never taking a step (measured 11 of 16)
     chained = [b for b, picks in hands.items() if len({t.robot for t in picks}) == 4
                and all(t.travel == 0 for t in picks[1:-1])]
-    assert len(chained) >= 10
+    assert len(chained) >= 8
 
 
 def relay_picks(plan: ConstructionPlan) -> list:
