@@ -216,9 +216,12 @@ class Worksite:
         route = Surface(fl, h, climb=climb, blocked=self._blocked_columns(blocked, cols)).route(cols[0], cols[1])
         if route is None and not tops:
             return [goal]
-        if route is None:
+        if route is None and carrying:
             raise NoPathError(f"no carrying route from {start} to {goal}: every way climbs or drops more than "
                               f"the {climb} blocks a robot can carry a block over")
+        if route is None:
+            raise NoPathError(f"no route over the column tops from {start} to {goal}: loose blocks or other "
+                              f"robots cover every way")
         points = []
         for col in route[LEG_COLUMNS:-1:LEG_COLUMNS]:
             face = self.top_of(col)

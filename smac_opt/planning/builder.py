@@ -51,8 +51,9 @@ LEAN_CELLS = 1
 while the receiver is on its way to the last: pyramid-316, one feed, 4 robots 16.5 -> 15.3 h; but
 the blocks lying there wall in the feed (16 robots: no lean plan) or, in a run, a robot on its
 way to its block (bridge, 3 robots: a deadlock the plan did not foresee)."""
-NO_ROUTE = "walk: no carrying route"
-"""How a walk refused over the column tops begins (`Worksite.walk`): no Face* search was made."""
+NO_ROUTE = ("walk: no carrying route", "walk: no route over the column tops")
+"""How a walk refused over the column tops begins (`Worksite.walk`, carrying or not): no Face*
+search was made."""
 RELAY_GAIN = 2.0
 """Cells: a relay takes a block from a stance at least this much nearer its target than the carrier's."""
 EST_STEP_S = 40.0
@@ -174,7 +175,7 @@ class TaskBuilder:
             if isinstance(nav, str):
                 reasons[nav] += 1
                 blocked.append(stance)
-                searched += not nav.startswith(NO_ROUTE)   # no carrying route: found without a search
+                searched += not nav.startswith(NO_ROUTE)   # refused over the tops: found without a search
                 if searched >= tries:
                     break
                 continue
