@@ -70,10 +70,9 @@ class PinocchioRobot:
         rows = [as_configurations(x) for x in (Q, V, A)]
         if not (rows[0].ndim == 2 and rows[0].shape == rows[1].shape == rows[2].shape):
             raise InvalidInputError(f"expected three (N, 5) arrays, got shapes {[r.shape for r in rows]}")
-        order = slice(None) if self.base_foot is Foot.ONE else slice(None, None, -1)
-        rows = [np.ascontiguousarray(r[:, order]) for r in rows]
+        rows = [np.ascontiguousarray(self._flip(r)) for r in rows]
         tau = np.array([pin.rnea(self.model, self.data, q, v, a) for q, v, a in zip(*rows)]).reshape(-1, 5)
-        return tau[:, order].copy()
+        return self._flip(tau).copy()
 
     def gravity_torque(self, q) -> np.ndarray:
         """Torques (N*m, J1..J5) that hold the pose ``q`` against gravity."""
@@ -85,11 +84,14 @@ class PinocchioRobot:
         arr = as_configurations(q)
         if arr.shape != (5,):
             raise InvalidInputError(f"expected one configuration of 5 angles, got shape {arr.shape}")
-        return arr if self.base_foot is Foot.ONE else arr[::-1].copy()
+        return self._flip(arr).copy()
 
     def _physical(self, tau: np.ndarray) -> np.ndarray:
-        t = np.array(tau, dtype=float)
-        return t if self.base_foot is Foot.ONE else t[::-1].copy()
+        return self._flip(np.array(tau, dtype=float)).copy()
+
+    def _flip(self, a: np.ndarray) -> np.ndarray:
+        """Angles (last axis) between physical order J1..J5 and the model's base-to-tip order."""
+        return a if self.base_foot is Foot.ONE else a[..., ::-1]
 
 
 def build_pinocchio_model(geometry: InchwormGeometry, masses: MassBudget | None = None, *,

@@ -486,11 +486,13 @@ class TaskBuilder:
 
     def _hand_over_lean(self, carrier: int, receiver: int, division: int, target: Cell, block: int,
                         relay: bool = False) -> bool:
-        """The carrier, which has just picked at a feed, sets the block down without a step on a
-        cell (`lean_cells`) the receiver can walk to, pick it from and carry it on from to
-        ``target``: a feeder picks, swings and hands off in place, and the builder fetches.
-        The cells kept for hand-offs are planned as if a block lay on each (`_keep`), so every walk
-        of the round goes around them; False when no cell works."""
+        """The carrier, which has just picked (at a feed, or a relay from a hand-off cell), sets the
+        block down without a step on a cell (`lean_cells`) the receiver can walk to, pick it from
+        and carry it on from to ``target``: a feeder picks, swings and hands off in place, and the
+        builder fetches. ``relay``: the receiver hands it on, so it takes it from a stance at least
+        `RELAY_GAIN` nearer ``target`` than the carrier's. The cells kept for hand-offs are planned
+        as if a block lay on each (`_keep`), so every walk of the round goes around them; False
+        when no cell works."""
         here = self.state.stance[carrier]
         tried = 0
         for hand in self.lean_cells(carrier, receiver, self.homes[division][1]):

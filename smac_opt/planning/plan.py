@@ -36,8 +36,8 @@ Per layer, bottom-up:
      the division and hands it on in place (`_relays`: to the divisions
      farthest from their feeds first, none nearer than `RELAY_STEPS`); with
      one feed, so do the robots of divisions on the block's route the
-     estimate has free before its builder. A lean plan that walls a robot in is made again as
-     a brigade (``ConstructionPlan.feeding``).
+     estimate has free before its builder. A lean plan that walls a robot
+     in is made again as a brigade (``ConstructionPlan.feeding``).
 
 Assumptions where the paper is silent: a robot's claim cost is its
 wavefront travel to the division's centre column (over any climb: it walks
